@@ -1,0 +1,5 @@
+"""``python -m mrtpp`` runs the command line."""
+
+from mrtpp.cli import main
+
+main()
