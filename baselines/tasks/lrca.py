@@ -1,0 +1,89 @@
+"""LRCA, the lazy-based review consensus algorithm of [8]: the baseline of the memory-aware auction.
+
+The same consensus loop as :mod:`mrtpp.auction` (lazy bid refresh, crossover review, allocation),
+with the bid that auction-based planners compute without the memory-aware strategy (Section IV-B):
+the marginal gain ``f(p + [j]) - f(p)`` of equation (1), ``f(p) = sum_k lambda ** (d_k / unit)`` with
+``d_k`` the distance from the depot to the k-th task, both sums rebuilt along the whole route for every
+bid, O(|route|) per bid. Mathematically it equals the memory-aware bid, so both planners give the same
+routes except where floating-point ties fall differently.
+
+In default mode it applies the same ``D_max`` rule as the auction (x0.1 when the task plus the way
+back exceeds ``D_max``); in ``compat="reference"`` mode, like the released code, it has no distance
+limit at all and works in kilometres rounded to 5 decimals.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from mrtpp.auction import BID_SIGNATURE, OVER_LIMIT_FACTOR, check_compat, run_auction, warm_up_problem
+from mrtpp.problem import Problem, Solution
+
+
+@njit(BID_SIGNATURE, cache=True)
+def route_marginal_gain(robot, task, route, n_route, route_length, C_rt, C_t, C_tr, max_distance, discount, unit):
+    """``f(route + [task]) - f(route)``, both rewards summed from the depot, then the ``D_max`` rule.
+
+    ``route_length`` is ignored: every distance is rebuilt along the route.
+    """
+    reward = 0.0
+    if n_route > 0:
+        distance = C_rt[robot, route[0]]
+        reward += discount ** (distance / unit)
+        for k in range(n_route - 1):
+            distance += C_t[route[k], route[k + 1]]
+            reward += discount ** (distance / unit)
+    extended = 0.0
+    distance = C_rt[robot, route[0] if n_route > 0 else task]
+    extended += discount ** (distance / unit)
+    for k in range(n_route):
+        distance += C_t[route[k], route[k + 1] if k + 1 < n_route else task]
+        extended += discount ** (distance / unit)
+    gain = extended - reward
+    if distance + C_tr[task, robot] > max_distance:
+        gain *= OVER_LIMIT_FACTOR
+    return gain
+
+
+@njit(BID_SIGNATURE, cache=True)
+def reference_route_marginal_gain(robot, task, route, n_route, route_length, C_rt, C_t, C_tr, max_distance,
+                                  discount, unit):
+    """The released LRCA bid: the same marginal gain on lengths in units, with no distance limit."""
+    reward = 0.0
+    if n_route > 0:
+        distance = C_rt[robot, route[0]]
+        reward += discount ** distance
+        for k in range(n_route - 1):
+            distance += C_t[route[k], route[k + 1]]
+            reward += discount ** distance
+    extended = 0.0
+    distance = C_rt[robot, route[0] if n_route > 0 else task]
+    extended += discount ** distance
+    for k in range(n_route):
+        distance += C_t[route[k], route[k + 1] if k + 1 < n_route else task]
+        extended += discount ** distance
+    return extended - reward
+
+
+class LRCASolver:
+    """LRCA [8] on the shared consensus loop, bidding the full-route marginal gain.
+
+    Parameters
+    ----------
+    compat : ``"default"`` or ``"reference"`` (the released LRCA's routes).
+    """
+
+    name = "lrca"
+
+    def __init__(self, compat: str = "default") -> None:
+        self.compat = check_compat(self.name, compat)
+
+    def solve(self, problem: Problem, *, time_limit: float = math.inf, seed: int = 0) -> Solution:
+        """Assign and order every task; deterministic, ``time_limit`` and ``seed`` are unused."""
+        return run_auction(problem, route_marginal_gain, reference_route_marginal_gain, self.compat)
+
+    def warm_up(self) -> None:
+        """Load or compile the kernels of this mode."""
+        self.solve(warm_up_problem())

@@ -1,0 +1,21 @@
+"""The task-solver protocol shared by the proposed auction (Section IV-B) and every task baseline."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from mrtpp.problem import Problem, Solution
+
+
+class TaskSolver(Protocol):
+    """A method that assigns and orders tasks for every robot.
+
+    Solvers are constructed as ``Solver(**settings)``, where ``settings`` holds every option that
+    changes the output. ``solve`` returns routes only; distances and feasibility are always recomputed
+    by :func:`mrtpp.problem.evaluate`. ``time_limit`` is in seconds; ``seed`` fixes any randomness.
+    A solver may also offer ``warm_up()`` (compile its kernels), which the runner calls before timing.
+    """
+
+    name: str
+
+    def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution: ...
