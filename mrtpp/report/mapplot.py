@@ -1,0 +1,106 @@
+"""Drawing polygon maps: obstacles, collision polygons, task and depot areas (Fig. 2 and Fig. 4 style).
+
+:func:`write_maps_figure` draws the paper's three maps (Section V-A and V-B) beside the project's
+built-in ones, as ``results/maps.png``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.patches import Polygon as PolygonPatch, Rectangle  # noqa: E402
+
+from mrtpp.maps import (  # noqa: E402
+    ROBOT_RADIUS_M,
+    PolygonMap,
+    builtin_map_names,
+    covered_fraction,
+    load_map,
+)
+from mrtpp.planning.collision import CollisionModel  # noqa: E402
+
+PAPER_DATA_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "data"
+
+_OBSTACLE = "#4d4d4d"
+_COLLISION = "#c9c9c9"
+_TASK_AREA = "#1f4fd1"
+_DEPOT_AREA = "#6b3a1e"
+
+
+def plot_map(pmap: PolygonMap, ax: Axes, robot_radius_m: float = 2.5) -> None:
+    """Draw a map on ``ax``: obstacles, their collision polygons, the task area and the depot area.
+
+    The collision polygons are the obstacles offset by ``c = r + 2e``, ``e = min(r / 5, 1.2)``
+    (Section IV-A), drawn in light grey under the obstacles. The task area is a blue box and the depot
+    area a dark brown box, as in the paper's Fig. 4; the bounds are the axis limits.
+
+    Parameters
+    ----------
+    pmap : the map.
+    ax : matplotlib axes to draw on.
+    robot_radius_m : robot radius ``r`` in metres for the collision polygons.
+    """
+    model = CollisionModel.from_map(pmap, robot_radius_m)
+    for polygon in model.collision_polygons:
+        ax.add_patch(PolygonPatch(polygon, closed=True, facecolor=_COLLISION, edgecolor="none", zorder=1))
+    for polygon in pmap.obstacles:
+        ax.add_patch(PolygonPatch(polygon, closed=True, facecolor=_OBSTACLE, edgecolor="none", zorder=2))
+    xmin, ymin, xmax, ymax = pmap.bounds
+    width = max(xmax - xmin, ymax - ymin)
+    areas = [(pmap.task_area, _TASK_AREA)]
+    if pmap.depot_area is not None:
+        areas.append((pmap.depot_area, _DEPOT_AREA))
+    for (x0, y0, x1, y1), colour in areas:
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, edgecolor=colour,
+                               linewidth=1.5, linestyle="--", zorder=3))
+    ax.set_xlim(xmin - 0.01 * width, xmax + 0.01 * width)
+    ax.set_ylim(ymin - 0.01 * width, ymax + 0.01 * width)
+    ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, edgecolor="black",
+                           linewidth=0.8, zorder=4))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def _title(label: str, pmap: PolygonMap) -> str:
+    return f"{label}: {len(pmap.obstacles)} obstacles, {100 * covered_fraction(pmap):.1f}% covered"
+
+
+def write_maps_figure(out_png: str | Path, paper_dir: str | Path | None = PAPER_DATA_DIR) -> Path:
+    """Draw the paper's three maps (when ``paper_dir`` holds them) above the project's built-in maps.
+
+    Parameters
+    ----------
+    out_png : PNG file to write (``results/maps.png`` in the repository).
+    paper_dir : folder with ``paper-{large,medium,small}-map.json``; ``None`` or a missing folder
+        draws only the built-in maps.
+
+    Returns
+    -------
+    The path written.
+    """
+    names = builtin_map_names()
+    rows: list[list[tuple[str, PolygonMap, float]]] = []
+    if paper_dir is not None:
+        files = [Path(paper_dir) / f"paper-{name}-map.json" for name in names]
+        if all(f.is_file() for f in files):
+            rows.append([(f"paper {name}", load_map(f), ROBOT_RADIUS_M[name])
+                         for name, f in zip(names, files)])
+    rows.append([(f"mrtpp {name}", load_map(name), ROBOT_RADIUS_M[name]) for name in names])
+    fig, axes = plt.subplots(len(rows), len(names), figsize=(6 * len(names), 4.6 * len(rows)), squeeze=False)
+    for row, ax_row in zip(rows, axes):
+        for (label, pmap, radius), ax in zip(row, ax_row):
+            plot_map(pmap, ax, robot_radius_m=radius)
+            ax.set_title(f"{_title(label, pmap)}\n(robot radius {radius:g} m)", fontsize=10)
+    fig.tight_layout()
+    out_png = Path(out_png)
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_png, dpi=130)
+    plt.close(fig)
+    return out_png
