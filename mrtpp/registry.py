@@ -12,6 +12,9 @@ from mrtpp.errors import InputError
 PATH_PLANNERS: dict[str, str] = {
     "ovs": "mrtpp.planning.ovs:OVSPlanner",
     "exact": "baselines.paths.visgraph:VisibilityGraphPlanner",
+    "astar": "baselines.paths.astar:AStarPlanner",
+    "jps": "baselines.paths.jps:JPSPlanner",
+    "rrtstar": "baselines.paths.rrt_star:RRTStarPlanner",
 }
 
 TASK_SOLVERS: dict[str, str] = {

@@ -1,0 +1,90 @@
+"""Where isolated solves run: local worker processes, or a Dask cluster.
+
+Both take the same jobs and report each finished one back to the coordinating process, which alone
+writes the results store; the same grid therefore gives the same rows either way. For timing runs use
+at most one solver process per core (the default ``workers`` = CPU cores): more would make solvers
+share cores and inflate every measured time.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from multiprocessing.connection import wait
+from typing import Callable
+
+from mrtpp.bench.isolation import IsolatedSolve, SolveOutcome, solve_isolated
+from mrtpp.errors import InputError
+
+Done = Callable[[object, SolveOutcome], None]
+
+
+class LocalExecutor:
+    """Up to ``workers`` solver child processes at a time on this machine, each under its own deadline."""
+
+    def __init__(self, workers: int) -> None:
+        if workers < 1:
+            raise InputError(f"--workers {workers}: needs at least one worker")
+        self.workers = workers
+
+    def run(self, jobs, config, done: Done) -> None:
+        pending = deque(jobs)
+        running: dict[object, tuple] = {}
+        try:
+            while pending or running:
+                while pending and len(running) < self.workers:
+                    job = pending.popleft()
+                    run = IsolatedSolve(job.problem, job.entry.name, job.settings, config.time_limit_s,
+                                        job.trial, config.grace_s)
+                    running[run.conn] = (job, run)
+                timeout = max(0.0, min(run.deadline for _, run in running.values()) - time.monotonic())
+                ready = wait(list(running), timeout=timeout)
+                now = time.monotonic()
+                for conn in list(running):
+                    job, run = running[conn]
+                    if conn in ready:
+                        del running[conn]
+                        done(job, run.result())
+                    elif now >= run.deadline:
+                        del running[conn]
+                        done(job, run.kill())
+        finally:
+            for _, run in running.values():
+                run.kill()
+
+
+class DaskExecutor:
+    """Solves on a Dask cluster (``pip install mrtpp[cluster]``); each worker still isolates every solve."""
+
+    def __init__(self, address: str) -> None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise InputError("--scheduler needs the optional extra: pip install 'mrtpp[cluster]'") from None
+        try:
+            self._client = Client(address, timeout="10s")
+        except (OSError, TimeoutError) as err:
+            raise InputError(f"--scheduler {address}: cannot connect ({err})") from None
+
+    def run(self, jobs, config, done: Done) -> None:
+        from distributed import as_completed
+
+        futures = {}
+        for job in jobs:
+            future = self._client.submit(solve_isolated, job.problem, job.entry.name, job.settings,
+                                         config.time_limit_s, job.trial, config.grace_s, pure=False)
+            futures[future] = job
+        try:
+            for future in as_completed(futures):
+                job = futures[future]
+                try:
+                    outcome = future.result()
+                except Exception as err:  # noqa: BLE001 - a lost worker is a crashed run, not a lost grid
+                    outcome = SolveOutcome("crashed", error=f"dask worker failed: {err}")
+                done(job, outcome)
+        finally:
+            for future in futures:
+                future.cancel()
+
+    def close(self) -> None:
+        self._client.close()

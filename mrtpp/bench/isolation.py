@@ -1,0 +1,108 @@
+"""Run one task solver in its own child process under a hard time limit.
+
+The child (forked, in its own process group so that a solver's own helper processes die with it) builds
+the solver, calls ``solve`` once, times that call alone with ``time.perf_counter`` and sends the routes
+back through a pipe. The parent never trusts anything else from the child: distances and feasibility are
+computed later by :func:`mrtpp.problem.evaluate`.
+
+Outcomes: ``returned`` (routes came back), ``timeout`` (no answer by the limit plus the grace period: the
+process group is killed), ``crashed`` (the child died or raised; the message is kept).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import time
+import traceback
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+
+from mrtpp import registry
+from mrtpp.problem import Problem
+
+_FORK = multiprocessing.get_context("fork")
+
+
+@dataclass
+class SolveOutcome:
+    """What came back from one isolated solve."""
+
+    status: str                     # returned | timeout | crashed
+    solve_time_s: float | None = None
+    routes: list[list[int]] | None = None
+    info: dict = field(default_factory=dict)
+    error: str | None = None
+
+
+def _child(conn: Connection, problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> None:
+    os.setpgid(0, 0)
+    try:
+        instance = registry.task_solver(solver)(**settings)
+        warm_up = getattr(instance, "warm_up", None)
+        if warm_up is not None:
+            warm_up()
+        begin = time.perf_counter()
+        solution = instance.solve(problem, time_limit=time_limit_s, seed=seed)
+        solve_time_s = time.perf_counter() - begin
+        routes = [[int(task) for task in route] for route in solution.routes]
+        conn.send(("returned", solve_time_s, routes, dict(solution.info), None))
+    except BaseException as err:  # noqa: BLE001 - every failure of a solver is a recorded crash
+        message = f"{type(err).__name__}: {err}".strip()
+        conn.send(("crashed", None, None, {}, message + "\n" + traceback.format_exc(limit=5)))
+    finally:
+        conn.close()
+
+
+class IsolatedSolve:
+    """A started child process solving one problem; poll it through :attr:`conn`."""
+
+    def __init__(self, problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int,
+                 grace_s: float = 5.0) -> None:
+        parent_conn, child_conn = _FORK.Pipe(duplex=False)
+        self.conn = parent_conn
+        self.time_limit_s = time_limit_s
+        self.deadline = time.monotonic() + time_limit_s + grace_s
+        self._process = _FORK.Process(target=_child, args=(child_conn, problem, solver, settings, time_limit_s, seed))
+        self._process.start()
+        child_conn.close()
+
+    def result(self) -> SolveOutcome:
+        """Read the answer once :attr:`conn` is ready (data or end of file)."""
+        try:
+            status, solve_time_s, routes, info, error = self.conn.recv()
+        except (EOFError, OSError):
+            self._process.join(timeout=5)
+            code = self._process.exitcode
+            reason = f"signal {-code}" if code is not None and code < 0 else f"exit code {code}"
+            return SolveOutcome("crashed", error=f"solver process died ({reason})")
+        finally:
+            self.conn.close()
+        self._reap()
+        return SolveOutcome(status, solve_time_s, routes, info, error)
+
+    def kill(self) -> SolveOutcome:
+        """Kill the child's whole process group: the run is a timeout."""
+        self._reap(force=True)
+        self.conn.close()
+        return SolveOutcome("timeout", error=f"no answer within {self.time_limit_s:g} s plus grace")
+
+    def _reap(self, force: bool = False) -> None:
+        if force or self._process.is_alive():
+            try:
+                os.killpg(self._process.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+            if self._process.is_alive():
+                self._process.kill()
+        self._process.join(timeout=5)
+
+
+def solve_isolated(problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int,
+                   grace_s: float = 5.0) -> SolveOutcome:
+    """Blocking form (used by Dask workers): start, wait up to the limit plus grace, collect or kill."""
+    run = IsolatedSolve(problem, solver, settings, time_limit_s, seed, grace_s)
+    if run.conn.poll(max(0.0, run.deadline - time.monotonic())):
+        return run.result()
+    return run.kill()

@@ -1,0 +1,458 @@
+"""The path-planner experiment of the paper's Fig. 3 (Section V-A): time and length per planner and map.
+
+For every map of the scenario (``scenarios/paths.toml``): draw ``tests`` seeded start/goal pairs
+uniformly in the free part of the map's task area, keeping the pairs the exact planner connects (the
+same pairs for every planner); then, planner by planner, plan each pair alone and time the ``plan``
+call (after one untimed warm-up query; building the planner is not timed). The paper's rule: a query
+slower than ``time_limit_ms`` (1499.99 ms) or without a path is a failure whose length counts as
+``penalty_m`` (3499.99 m). Each returned path is audited by the independent shapely check and compared
+with the optimum of the ``exact`` planner.
+
+Stored under ``<results>/paths/`` (restartable: a finished map and planner is never rerun while its
+settings are unchanged):
+
+- ``<env>-cases.json``: the pairs as a ``mrtpp-path-cases/1`` file (``mrtpp paths --cases`` reads it),
+  each case with its optimum length ``optimum_m``;
+- ``<env>-<planner>.csv``: one row per case: ``case, time_ms, length_m, status, collision_free``
+  (status ``ok``, ``failed`` or ``timeout``; ``collision_free`` 1 or 0, empty without a path);
+- ``<env>.json``: the hashes of the settings the files above were made with.
+
+From those, ``<results>/paths.csv`` (one row per map and planner), ``paths.md`` (next to the paper's
+Fig. 3 values) and ``paths.png`` (Fig. 3-style bars).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import json
+import os
+import time
+import tomllib
+import zlib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from mrtpp import registry
+from mrtpp.errors import InputError
+from mrtpp.maps import load_map, map_to_dict
+from mrtpp.planning.cases import CASES_FORMAT
+from mrtpp.planning.check import ShapelyCollisionCheck
+from mrtpp.planning.collision import CollisionModel
+
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+
+SUMMARY_COLUMNS = ["env", "planner", "tests", "time_ms_mean", "time_ms_median", "length_m_mean",
+                   "failures", "over_optimum_pct_mean", "over_optimum_pct_max", "collisions"]
+RAW_COLUMNS = ["case", "time_ms", "length_m", "status", "collision_free"]
+
+PAPER_FIG3: dict[tuple[str, str], tuple[float, float]] = {
+    ("small", "ovs"): (3.04, 34.36), ("medium", "ovs"): (9.52, 156.39), ("large", "ovs"): (8.17, 2769.39),
+    ("small", "jps"): (9.25, 33.93), ("medium", "jps"): (52.91, 153.17), ("large", "jps"): (347.59, 2792.61),
+    ("small", "rrtstar"): (88.78, 39.29), ("medium", "rrtstar"): (170.43, 175.79),
+    ("large", "rrtstar"): (57.51, 3185.62),
+    ("small", "astar"): (112.96, 32.23), ("medium", "astar"): (457.95, 150.84),
+    ("large", "astar"): (1257.77, 2774.93),
+}
+"""The paper's Fig. 3: (mean time [ms], mean length [m]) per (map, planner), 1,000 tests each."""
+
+Progress = Callable[[str, int, int], None]
+"""``progress(label, done, total)``: label ``"<env>/<planner>"`` (or ``"<env>/pairs"``)."""
+
+_DRAW_BATCH = 4096
+_MAX_DRAW_ROUNDS = 200
+
+
+@dataclass(frozen=True)
+class MapEntry:
+    """One map of the experiment: its table label, map spec, robot radius and planner settings."""
+
+    env: str
+    map: str
+    robot_radius_m: float
+    settings: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PathsConfig:
+    """Everything that defines the experiment (see ``scenarios/paths.toml``)."""
+
+    name: str
+    maps: tuple[MapEntry, ...]
+    planners: tuple[str, ...] = ("ovs", "exact", "astar", "jps", "rrtstar")
+    tests: int = 1000
+    seed: int = 0
+    time_limit_ms: float = 1499.99
+    penalty_m: float = 3499.99
+
+
+def load_paths_config(path: str | os.PathLike = "paths",
+                      map_overrides: dict[str, str] | None = None) -> PathsConfig:
+    """Read a path-experiment scenario; a bare name such as ``paths`` means ``scenarios/paths.toml``.
+
+    Parameters
+    ----------
+    path : scenario file or bare name.
+    map_overrides : ``{env: map spec}`` replacing the ``map`` of those entries, e.g.
+        ``{"large": "../shared/data/paper-large-map.json"}``.
+
+    Raises
+    ------
+    InputError
+        On an unreadable file, unknown keys, bad values, unknown planners or an unknown env.
+    """
+    path = Path(path)
+    if not path.suffix and not path.exists():
+        path = SCENARIO_DIR / f"{path}.toml"
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise InputError(f"{path}: cannot read scenario ({err})") from None
+    scalars = {"name": str, "tests": int, "seed": int, "time_limit_ms": float, "penalty_m": float}
+    unknown = sorted(set(data) - set(scalars) - {"planners", "maps"})
+    if unknown:
+        raise InputError(f"{path}: unknown key '{unknown[0]}'")
+    values = {}
+    for key, kind in scalars.items():
+        if key in data:
+            try:
+                values[key] = kind(data[key])
+            except (TypeError, ValueError):
+                raise InputError(f"{path}: '{key}' must be a {kind.__name__}") from None
+    if "planners" in data:
+        if not isinstance(data["planners"], list) or not data["planners"]:
+            raise InputError(f"{path}: 'planners' must be a non-empty list of names")
+        values["planners"] = tuple(str(name) for name in data["planners"])
+    maps = tuple(_map_entry(path, index, entry) for index, entry in enumerate(data.get("maps", [])))
+    config = PathsConfig(name=values.pop("name", path.stem), maps=maps, **values)
+    if map_overrides:
+        config = with_maps(config, map_overrides)
+    return _checked(config, path)
+
+
+def with_maps(config: PathsConfig, map_overrides: dict[str, str]) -> PathsConfig:
+    """A copy of ``config`` whose entries named in ``map_overrides`` (``{env: spec}``) use other maps."""
+    envs = {entry.env for entry in config.maps}
+    for env in map_overrides:
+        if env not in envs:
+            raise InputError(f"map override '{env}': no such env (known: {', '.join(sorted(envs))})")
+    maps = tuple(replace(entry, map=str(map_overrides.get(entry.env, entry.map))) for entry in config.maps)
+    return replace(config, maps=maps)
+
+
+def _map_entry(path: Path, index: int, data: object) -> MapEntry:
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: [[maps]] entry {index} must be a table")
+    unknown = sorted(set(data) - {"env", "map", "robot_radius_m", "settings"})
+    if unknown:
+        raise InputError(f"{path}: [[maps]] entry {index}: unknown key '{unknown[0]}'")
+    if "env" not in data or "map" not in data:
+        raise InputError(f"{path}: [[maps]] entry {index} needs 'env' and 'map'")
+    settings = data.get("settings", {})
+    if not isinstance(settings, dict) or not all(isinstance(v, dict) for v in settings.values()):
+        raise InputError(f"{path}: [[maps]] entry {index}: 'settings' must map planner names to tables")
+    try:
+        radius = float(data.get("robot_radius_m", 2.5))
+    except (TypeError, ValueError):
+        raise InputError(f"{path}: [[maps]] entry {index}: 'robot_radius_m' must be a number") from None
+    return MapEntry(str(data["env"]), str(data["map"]), radius, {k: dict(v) for k, v in settings.items()})
+
+
+def _checked(config: PathsConfig, source) -> PathsConfig:
+    if not config.maps:
+        raise InputError(f"{source}: needs at least one [[maps]] entry")
+    envs = [entry.env for entry in config.maps]
+    if len(set(envs)) != len(envs):
+        raise InputError(f"{source}: env names must be unique, got {envs}")
+    if config.tests < 1:
+        raise InputError(f"{source}: tests must be at least 1")
+    if not (config.time_limit_ms > 0 and config.penalty_m > 0):
+        raise InputError(f"{source}: time_limit_ms and penalty_m must be positive")
+    for name in config.planners:
+        registry.path_planner(name)
+    for entry in config.maps:
+        if not entry.robot_radius_m > 0:
+            raise InputError(f"{source}: env '{entry.env}': robot_radius_m must be positive")
+        for name in entry.settings:
+            if name not in config.planners:
+                raise InputError(f"{source}: env '{entry.env}': settings for '{name}', not in planners")
+    return config
+
+
+# ----------------------------------------------------------------------------------------------------
+# Running
+
+
+def _digest(payload: dict) -> str:
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def draw_pairs(pmap, model: CollisionModel, exact, tests: int, seed: int, env: str):
+    """``tests`` seeded start/goal pairs, uniform in the free task area, that ``exact`` connects.
+
+    Returns
+    -------
+    starts, goals : (tests, 2) arrays in metres; optimum : (tests,) shortest lengths in metres.
+    """
+    rng = np.random.default_rng([seed, zlib.crc32(env.encode())])
+    xmin, ymin, xmax, ymax = pmap.task_area
+    starts, goals, optimum = [], [], []
+    kept = 0
+    for _ in range(_MAX_DRAW_ROUNDS):
+        points = rng.uniform((xmin, ymin), (xmax, ymax), size=(2 * _DRAW_BATCH, 2))
+        points = points[model.points_free(points)]
+        half = len(points) // 2
+        s, g = points[:half], points[half:2 * half]
+        lengths = exact.plan_lengths(s, g)
+        ok = np.isfinite(lengths)
+        starts.append(s[ok])
+        goals.append(g[ok])
+        optimum.append(lengths[ok])
+        kept += int(ok.sum())
+        if kept >= tests:
+            return (np.concatenate(starts)[:tests], np.concatenate(goals)[:tests],
+                    np.concatenate(optimum)[:tests])
+    raise InputError(f"{pmap.source}: could not draw {tests} connected start/goal pairs in its free area")
+
+
+def _cases_document(entry: MapEntry, starts, goals, optimum) -> dict:
+    return {
+        "format": CASES_FORMAT, "map": entry.map, "robot_radius": entry.robot_radius_m,
+        "note": f"Fig. 3 path experiment, env {entry.env}: random connected pairs; optimum_m from 'exact'",
+        "cases": [{"start": s.tolist(), "goal": g.tolist(), "optimum_m": float(o)}
+                  for s, g, o in zip(starts, goals, optimum)],
+    }
+
+
+def _planner_kwargs(name: str, entry: MapEntry, config: PathsConfig) -> dict:
+    cls = registry.path_planner(name)
+    kwargs = {"robot_radius_m": entry.robot_radius_m, **entry.settings.get(name, {})}
+    if "time_limit_ms" in inspect.signature(cls).parameters:
+        kwargs.setdefault("time_limit_ms", config.time_limit_ms)
+    return kwargs
+
+
+def _run_planner(name: str, kwargs: dict, pmap, starts, goals, checker, time_limit_ms: float,
+                 label: str, progress: Progress | None) -> pd.DataFrame:
+    """Plan every pair with one planner, each ``plan`` call timed alone."""
+    planner = registry.path_planner(name)(pmap, **kwargs)
+    planner.plan(starts[0], goals[0])
+    rows = []
+    for case, (start, goal) in enumerate(zip(starts, goals)):
+        begin = time.perf_counter()
+        path = planner.plan(start, goal)
+        time_ms = 1000.0 * (time.perf_counter() - begin)
+        if time_ms > time_limit_ms:
+            status = "timeout"
+        else:
+            status = "failed" if path is None else "ok"
+        rows.append({
+            "case": case, "time_ms": time_ms,
+            "length_m": path.length_m if path is not None else np.nan, "status": status,
+            "collision_free": int(checker.path_collision_free(path.points)) if path is not None else np.nan,
+        })
+        if progress is not None:
+            progress(label, case + 1, len(starts))
+    return pd.DataFrame(rows, columns=RAW_COLUMNS)
+
+
+def _run_env(entry: MapEntry, config: PathsConfig, tests: int, out_dir: Path,
+             progress: Progress | None) -> dict[str, pd.DataFrame]:
+    """Run (or load) one map: its pairs and one raw table per planner."""
+    pmap = load_map(entry.map)
+    meta_path = out_dir / f"{entry.env}.json"
+    cases_path = out_dir / f"{entry.env}-cases.json"
+    pairs_hash = _digest({"env": entry.env, "map": map_to_dict(pmap), "radius": entry.robot_radius_m,
+                          "seed": config.seed, "tests": tests})
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    if meta.get("pairs") != pairs_hash or not cases_path.exists():
+        if progress is not None:
+            progress(f"{entry.env}/pairs", 0, tests)
+        exact = registry.path_planner("exact")(pmap, robot_radius_m=entry.robot_radius_m)
+        starts, goals, optimum = draw_pairs(pmap, exact.model, exact, tests, config.seed, entry.env)
+        _write_atomic(cases_path, json.dumps(_cases_document(entry, starts, goals, optimum)))
+        meta = {"pairs": pairs_hash, "planners": {}}
+        _write_atomic(meta_path, json.dumps(meta, indent=1))
+        if progress is not None:
+            progress(f"{entry.env}/pairs", tests, tests)
+    cases = json.loads(cases_path.read_text())["cases"]
+    starts = np.array([c["start"] for c in cases], dtype=np.float64)
+    goals = np.array([c["goal"] for c in cases], dtype=np.float64)
+    optimum = np.array([c["optimum_m"] for c in cases], dtype=np.float64)
+    checker = ShapelyCollisionCheck(pmap, entry.robot_radius_m)
+    raw = {}
+    for name in config.planners:
+        kwargs = _planner_kwargs(name, entry, config)
+        planner_hash = _digest({"pairs": pairs_hash, "planner": name, "kwargs": kwargs,
+                                "limit": config.time_limit_ms})
+        raw_path = out_dir / f"{entry.env}-{name}.csv"
+        label = f"{entry.env}/{name}"
+        if meta["planners"].get(name) == planner_hash and raw_path.exists():
+            table = pd.read_csv(raw_path)
+            if progress is not None:
+                progress(label, tests, tests)
+        else:
+            if progress is not None:
+                progress(label, 0, tests)
+            table = _run_planner(name, kwargs, pmap, starts, goals, checker, config.time_limit_ms,
+                                 label, progress)
+            _write_atomic(raw_path, table.to_csv(index=False))
+            meta["planners"][name] = planner_hash
+            _write_atomic(meta_path, json.dumps(meta, indent=1))
+        table = table.copy()
+        table["optimum_m"] = optimum
+        raw[name] = table
+    return raw
+
+
+def run_paths_experiment(config: PathsConfig, results_dir: str | os.PathLike, tests: int | None = None,
+                         progress: Progress | None = None) -> pd.DataFrame:
+    """Run the Fig. 3 experiment (Section V-A) and write ``paths.csv``, ``paths.md`` and ``paths.png``.
+
+    Parameters
+    ----------
+    config : the experiment, e.g. ``load_paths_config("paths")``.
+    results_dir : output folder; raw per-map results go to ``<results_dir>/paths/``.
+    tests : pairs per map, overriding ``config.tests``.
+    progress : called as ``progress(label, done, total)`` with label ``"<env>/<planner>"`` after every
+        query (``done = 0`` when a planner starts; ``done = total`` at once for a stored result), and
+        ``"<env>/pairs"`` while the pairs are drawn.
+
+    Returns
+    -------
+    The summary table (columns :data:`SUMMARY_COLUMNS`), one row per map and planner.
+    """
+    tests = config.tests if tests is None else int(tests)
+    if tests < 1:
+        raise InputError(f"tests must be at least 1, got {tests}")
+    results_dir = Path(results_dir)
+    out_dir = results_dir / "paths"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    raw = {entry.env: _run_env(entry, config, tests, out_dir, progress) for entry in config.maps}
+    table = summarise_paths(raw, config.penalty_m)
+    write_paths_report(table, results_dir)
+    return table
+
+
+# ----------------------------------------------------------------------------------------------------
+# Summary and report
+
+
+def summarise_paths(raw: dict[str, dict[str, pd.DataFrame]], penalty_m: float) -> pd.DataFrame:
+    """One row per (env, planner) from raw tables with ``optimum_m`` added.
+
+    ``length_m_mean`` scores every failed or timed-out query as ``penalty_m``; the over-optimum
+    percentages are over the successful queries with a positive optimum; ``collisions`` counts returned
+    paths the shapely audit rejects.
+    """
+    rows = []
+    for env, planners in raw.items():
+        for name, table in planners.items():
+            ok = (table["status"] == "ok").to_numpy()
+            lengths = table["length_m"].to_numpy(dtype=np.float64)
+            scored = np.where(ok, lengths, penalty_m)
+            optimum = table["optimum_m"].to_numpy(dtype=np.float64)
+            usable = ok & (optimum > 0)
+            over = 100.0 * (lengths[usable] / optimum[usable] - 1.0)
+            rows.append({
+                "env": env, "planner": name, "tests": len(table),
+                "time_ms_mean": float(table["time_ms"].mean()),
+                "time_ms_median": float(table["time_ms"].median()),
+                "length_m_mean": float(scored.mean()),
+                "failures": int((~ok).sum()),
+                "over_optimum_pct_mean": float(over.mean()) if len(over) else np.nan,
+                "over_optimum_pct_max": float(over.max()) if len(over) else np.nan,
+                "collisions": int((table["collision_free"] == 0).sum()),
+            })
+    return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
+
+
+def paths_markdown(table: pd.DataFrame) -> str:
+    """Markdown: per map, every planner's figures next to the paper's Fig. 3 values."""
+    lines = ["# Path planners (Fig. 3, Section V-A)", "",
+             "Failures (no path or slower than the limit) count as the penalty length. "
+             "Over-optimum is relative to `exact` (the visibility-graph optimum), over successful "
+             "queries. Paper values: Fig. 3 of the paper (its own maps and machine).", ""]
+    head = ["planner", "time ms mean", "time ms median", "length m mean", "failures",
+            "over opt % mean", "over opt % max", "collisions", "paper time ms", "paper length m"]
+    for env, part in table.groupby("env", sort=False):
+        lines += [f"## {env} ({int(part['tests'].iloc[0])} tests)", "",
+                  "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        best_time = part["time_ms_mean"].min()
+        best_length = part["length_m_mean"].min()
+        for row in part.itertuples():
+            paper = PAPER_FIG3.get((env, row.planner))
+            time_text = f"{row.time_ms_mean:.3f}"
+            length_text = f"{row.length_m_mean:.2f}"
+            cells = [
+                row.planner,
+                f"**{time_text}**" if row.time_ms_mean == best_time else time_text,
+                f"{row.time_ms_median:.3f}",
+                f"**{length_text}**" if row.length_m_mean == best_length else length_text,
+                str(row.failures), f"{row.over_optimum_pct_mean:.2f}", f"{row.over_optimum_pct_max:.2f}",
+                str(row.collisions),
+                f"{paper[0]:.2f}" if paper else "", f"{paper[1]:.2f}" if paper else "",
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
+    """Fig. 3 style: per map, mean time (log scale) and mean length per planner, paper values hatched."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = list(dict.fromkeys(table["env"]))
+    planners = list(dict.fromkeys(table["planner"]))
+    colours = dict(zip(planners, plt.get_cmap("tab10")(np.arange(len(planners)))))
+    fig, axes = plt.subplots(2, len(envs), figsize=(4.2 * len(envs), 7), squeeze=False)
+    width = 0.4
+    for column, env in enumerate(envs):
+        part = table[table["env"] == env].set_index("planner")
+        x = np.arange(len(planners))
+        for row, (metric, label, index) in enumerate(
+            (("time_ms_mean", "mean time [ms]", 0), ("length_m_mean", "mean length [m]", 1))
+        ):
+            ax = axes[row, column]
+            ours = [part[metric].get(p, np.nan) for p in planners]
+            paper = [PAPER_FIG3.get((env, p), (np.nan, np.nan))[index] for p in planners]
+            ax.bar(x - width / 2, ours, width, color=[colours[p] for p in planners], label="ours")
+            ax.bar(x + width / 2, paper, width, color=[colours[p] for p in planners], alpha=0.35,
+                   hatch="//", label="paper")
+            ax.set_xticks(x, planners, rotation=30)
+            ax.set_ylabel(label)
+            ax.grid(axis="y", alpha=0.3)
+            if row == 0:
+                ax.set_yscale("log")
+                ax.set_title(f"{env} ({int(part['tests'].iloc[0])} tests)")
+        if column == 0:
+            axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    out_png = Path(out_png)
+    fig.savefig(out_png, dpi=120)
+    plt.close(fig)
+    return out_png
+
+
+def write_paths_report(table: pd.DataFrame, results_dir: str | os.PathLike) -> list[Path]:
+    """Write ``paths.csv``, ``paths.md`` and ``paths.png`` into ``results_dir``; return their paths."""
+    results_dir = Path(results_dir)
+    results_dir.mkdir(parents=True, exist_ok=True)
+    csv_path = results_dir / "paths.csv"
+    md_path = results_dir / "paths.md"
+    table.to_csv(csv_path, index=False, float_format="%.4f")
+    md_path.write_text(paths_markdown(table))
+    return [csv_path, md_path, plot_paths(table, results_dir / "paths.png")]

@@ -1,0 +1,181 @@
+"""The benchmark runner: instances -> shared cost matrices -> every solver, isolated -> stored rows.
+
+For each instance spec and trial the instance is drawn from a seed derived from (map, spec, trial), its
+cost matrices are built once with the grid's planner (and cached), and the same :class:`Problem` goes to
+every solver. Each solve runs in its own child process under a hard limit (:mod:`mrtpp.bench.isolation`).
+The paper's scoring of failures (Section V-B): a run past the limit, or one that crashed, counts as the
+limit and the penalty distance (30 km). A solution that does not validate is stored as ``infeasible``
+with its real distances. Rows are written by this (coordinating) process only, each as its run ends.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from importlib import metadata
+from pathlib import Path
+from typing import Callable
+
+from mrtpp.bench.config import BenchConfig, SolverEntry
+from mrtpp.bench.isolation import SolveOutcome
+from mrtpp.bench.store import ResultsStore
+from mrtpp.costs import build_cost_matrices
+from mrtpp.maps import load_map
+from mrtpp.problem import Problem, Solution, evaluate, lower_bound_m
+from mrtpp.scenario import derive_seed, draw_instance
+
+_PACKAGES = ("mrtpp", "numpy", "numba", "scipy", "shapely", "ortools", "elkai", "highspy", "gurobipy")
+
+
+@dataclass
+class Job:
+    """One solve of one problem by one solver."""
+
+    group: str
+    instance: str
+    trial: int
+    seed: int
+    entry: SolverEntry
+    settings: dict
+    config_hash: str
+    problem: Problem
+    matrix_time_s: float
+    lower_bound_m: float
+
+    @property
+    def key(self) -> tuple:
+        return (self.instance, self.trial, self.entry.label, self.config_hash)
+
+
+def versions() -> dict:
+    """Installed versions of the packages that shape results and timings."""
+    found = {}
+    for name in _PACKAGES:
+        try:
+            found[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    found["python"] = platform.python_version()
+    return found
+
+
+def machine() -> dict:
+    """The machine a run happened on."""
+    return {"node": platform.node(), "system": platform.system(), "machine": platform.machine(),
+            "processor": platform.processor(), "cpus": os.cpu_count()}
+
+
+def pending_jobs(
+    config: BenchConfig,
+    done: set[tuple],
+    *,
+    cache_dir: Path | None,
+    workers: int,
+    on_matrix: Callable[[str, int, int, int], None] | None = None,
+) -> list[Job]:
+    """Every job of the grid that is not stored yet, with its problem built (matrices cached).
+
+    ``on_matrix(instance, trial, done_pairs, total_pairs)`` reports matrix-building progress.
+    """
+    pmap = load_map(config.map)
+    hashes = {entry.label: config.config_hash(entry) for entry in config.solvers}
+    settings = {entry.label: config.solver_settings(entry) for entry in config.solvers}
+    jobs = []
+    for group in config.groups:
+        for spec in group.instances:
+            for trial in range(config.trials):
+                missing = [e for e in config.solvers if (spec, trial, e.label, hashes[e.label]) not in done]
+                if not missing:
+                    continue
+                seed = derive_seed(pmap.name, spec, trial)
+                instance = draw_instance(pmap, spec, seed, robot_radius_m=config.robot_radius_m)
+                progress = (lambda d, t, s=spec, k=trial: on_matrix(s, k, d, t)) if on_matrix else None
+                matrices = build_cost_matrices(pmap, instance, config.planner, robot_radius_m=config.robot_radius_m,
+                                               workers=workers, cache_dir=cache_dir, progress=progress)
+                problem = Problem.from_matrices(
+                    f"{spec}-t{trial}", instance.robots, instance.tasks, matrices.C_rt, matrices.C_t, matrices.C_tr,
+                    max_tasks=config.max_tasks, max_distance=config.max_distance_m, discount=config.discount,
+                    distance_unit=config.distance_unit_m, map=pmap.name)
+                bound = lower_bound_m(problem)
+                for entry in missing:
+                    jobs.append(Job(group.name, spec, trial, seed, entry, settings[entry.label],
+                                    hashes[entry.label], problem, matrices.build_time_s, bound))
+    return jobs
+
+
+def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
+    """The stored row of a finished job; distances always come from :func:`mrtpp.problem.evaluate`."""
+    row = {
+        "instance": job.instance, "trial": job.trial, "solver": job.entry.label, "config_hash": job.config_hash,
+        "grp": job.group, "map": config.map, "planner": config.planner, "seed": job.seed,
+        "matrix_time_s": job.matrix_time_s, "lower_bound_m": job.lower_bound_m,
+        "time_limit_s": config.time_limit_s, "budget_s": job.settings.get("budget_s"),
+        "penalty_m": config.penalty_m, "info": outcome.info, "error": outcome.error,
+        "versions": versions(), "machine": machine(),
+        "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    }
+    if outcome.status == "returned":
+        try:
+            evaluation = evaluate(job.problem, Solution(outcome.routes, outcome.info))
+        except (ValueError, IndexError, TypeError) as err:
+            row.update(status="infeasible", solve_time_s=outcome.solve_time_s, routes=outcome.routes,
+                       violations=[f"routes cannot be evaluated: {err}"],
+                       max_distance_m=config.penalty_m, total_distance_m=None)
+            return row
+        row.update(status="ok" if evaluation.feasible else "infeasible", solve_time_s=outcome.solve_time_s,
+                   routes=outcome.routes, violations=evaluation.violations,
+                   max_distance_m=evaluation.max_distance_m, total_distance_m=evaluation.total_distance_m)
+    else:
+        row.update(status=outcome.status, solve_time_s=config.time_limit_s, routes=None, violations=[],
+                   max_distance_m=config.penalty_m, total_distance_m=None)
+    return row
+
+
+@dataclass
+class RunSummary:
+    """What one call of :func:`run_grid` did."""
+
+    runs: int
+    skipped: int
+    failures: int
+    wall_time_s: float
+
+
+def run_grid(
+    config: BenchConfig,
+    results_dir: str | Path,
+    executor,
+    *,
+    workers: int,
+    on_matrix: Callable[[str, int, int, int], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
+    on_row: Callable[[dict], None] | None = None,
+) -> RunSummary:
+    """Run every job of ``config`` that is not yet in ``<results_dir>/runs.sqlite``.
+
+    ``executor`` is a :class:`mrtpp.bench.executors.LocalExecutor` or ``DaskExecutor``; ``on_start`` gets
+    the number of pending runs, ``on_row`` every stored row as soon as it is committed.
+    """
+    begin = time.perf_counter()
+    results_dir = Path(results_dir)
+    with ResultsStore(results_dir) as store:
+        done = store.done_keys()
+        total = sum(len(g.instances) for g in config.groups) * config.trials * len(config.solvers)
+        jobs = pending_jobs(config, done, cache_dir=results_dir / "cache", workers=workers, on_matrix=on_matrix)
+        if on_start:
+            on_start(len(jobs))
+        failures = 0
+
+        def finished(job: Job, outcome: SolveOutcome) -> None:
+            nonlocal failures
+            row = make_row(job, outcome, config)
+            store.add(row)
+            failures += row["status"] != "ok"
+            if on_row:
+                on_row(row)
+
+        executor.run(jobs, config, finished)
+    return RunSummary(len(jobs), total - len(jobs), failures, time.perf_counter() - begin)

@@ -1,0 +1,410 @@
+"""The ``mrtpp`` command line (Typer). Bad input: one line on stderr and exit code 2, never a traceback."""
+
+from __future__ import annotations
+
+import csv
+import inspect
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from mrtpp.errors import InputError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Multi-robot task and path planning benchmarks (OVS + memory-aware auction).")
+maps_app = typer.Typer(no_args_is_help=True, help="Built-in maps: list, draw, generate.")
+app.add_typer(maps_app, name="maps")
+console = Console(stderr=True)
+out = Console()
+
+
+def main() -> None:
+    """Console-script entry point: run the app and turn bad input into one line and exit code 2."""
+    try:
+        app()
+    except InputError as err:
+        print(f"mrtpp: error: {err}", file=sys.stderr)
+        sys.exit(2)
+
+
+def _progress() -> Progress:
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                    TimeRemainingColumn(), console=console, transient=False)
+
+
+def _csv_list(text: str) -> list[str]:
+    return [item.strip() for item in text.split(",") if item.strip()]
+
+
+@maps_app.command("list")
+def maps_list() -> None:
+    """List the built-in maps with their size and obstacle coverage."""
+    from mrtpp.maps import builtin_map_names, covered_fraction, load_map
+
+    for name in builtin_map_names():
+        pmap = load_map(name)
+        xmin, ymin, xmax, ymax = pmap.bounds
+        out.print(f"{name:8s} {xmax - xmin:g} x {ymax - ymin:g} m, {len(pmap.obstacles)} obstacles, "
+                  f"{100 * covered_fraction(pmap):.1f}% covered")
+
+
+@maps_app.command("show")
+def maps_show(
+    map_spec: str = typer.Argument(..., metavar="MAP", help="Built-in name or path to a map file."),
+    out_png: Path = typer.Option(Path("map.png"), "--out", help="PNG file to write."),
+    robot_radius_m: Optional[float] = typer.Option(
+        None, "--robot-radius", help="Robot radius for the collision polygons [m] (default: the map's own)."),
+) -> None:
+    """Draw a map: obstacles, collision polygons, task and depot areas."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mrtpp.maps import ROBOT_RADIUS_M, load_map
+    from mrtpp.report.mapplot import plot_map
+
+    pmap = load_map(map_spec)
+    radius_m = robot_radius_m if robot_radius_m is not None else ROBOT_RADIUS_M.get(map_spec, 2.5)
+    fig, ax = plt.subplots(figsize=(9, 6))
+    plot_map(pmap, ax, robot_radius_m=radius_m)
+    fig.savefig(out_png, dpi=150, bbox_inches="tight")
+    plt.close(fig)
+    out.print(f"wrote {out_png}")
+
+
+@maps_app.command("generate")
+def maps_generate(
+    kind: str = typer.Argument(..., metavar="NAME", help="large, medium or small."),
+    seed: int = typer.Option(..., "--seed", help="Generator seed."),
+    out_file: Path = typer.Option(..., "--out", help="Map file to write (mrtpp-map/1)."),
+) -> None:
+    """Generate a map of the given kind with the project's seeded generator."""
+    from mrtpp.maps import covered_fraction, generate_map, save_map
+
+    pmap = generate_map(kind, seed)
+    save_map(pmap, out_file)
+    out.print(f"wrote {out_file}: {len(pmap.obstacles)} obstacles, {100 * covered_fraction(pmap):.1f}% covered")
+
+
+@app.command()
+def matrix(
+    map_spec: str = typer.Option("large", "--map", help="Built-in map name or map file."),
+    instance_spec: str = typer.Option(..., "--instance", help="Instance spec such as T200R20."),
+    seed: int = typer.Option(0, "--seed", help="Instance seed."),
+    planner: str = typer.Option("ovs", "--planner", help="Path planner (ovs, exact, ...)."),
+    out_file: Path = typer.Option(..., "--out", help="Output .npz with points and matrices."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Worker processes (default: all cores)."),
+    robot_radius_m: float = typer.Option(2.5, "--robot-radius", help="Robot radius [m]."),
+    cache: bool = typer.Option(True, "--cache/--no-cache", help="Use results/cache/."),
+) -> None:
+    """Draw an instance and build its robot-task, task-task and task-robot cost matrices."""
+    from mrtpp import registry
+    from mrtpp.costs import build_cost_matrices
+    from mrtpp.maps import load_map
+    from mrtpp.scenario import draw_instance
+
+    registry.path_planner(planner)
+    pmap = load_map(map_spec)
+    instance = draw_instance(pmap, instance_spec, seed, robot_radius_m=robot_radius_m)
+    with _progress() as bar:
+        task = bar.add_task(f"{planner} matrix {instance.name}", total=None)
+        matrices = build_cost_matrices(
+            pmap, instance, planner, robot_radius_m=robot_radius_m, workers=workers,
+            cache_dir=Path("results/cache") if cache else None,
+            progress=lambda done, total: bar.update(task, completed=done, total=total),
+        )
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(out_file, robots=instance.robots, tasks=instance.tasks, C_rt=matrices.C_rt, C_t=matrices.C_t,
+             C_tr=matrices.C_tr, planner=planner, map=pmap.name, seed=seed,
+             build_time_s=matrices.build_time_s)
+    source = "cache (built earlier in" if matrices.cached else "built in"
+    closing = ")" if matrices.cached else ""
+    out.print(f"{instance.name} seed {seed} on {pmap.name}: {matrices.n_pairs} ordered pairs, {source} "
+              f"{matrices.build_time_s:.2f} s{closing}, {matrices.n_pairs / matrices.build_time_s:,.0f} pairs/s"
+              f" -> {out_file}")
+
+
+@app.command()
+def paths(
+    map_spec: str = typer.Option(..., "--map", help="Built-in map name or map file."),
+    cases_file: Path = typer.Option(..., "--cases", help="mrtpp-path-cases/1 file."),
+    planners: str = typer.Option("ovs,exact", "--planners", help="Comma-separated planner names."),
+    out_file: Path = typer.Option(Path("paths.csv"), "--out", help="CSV file to write."),
+) -> None:
+    """Plan every case of a path-cases file with each planner; one CSV row per case and planner."""
+    from mrtpp import registry
+    from mrtpp.maps import load_map
+    from mrtpp.planning.cases import load_path_cases
+    from mrtpp.planning.check import ShapelyCollisionCheck
+
+    pmap = load_map(map_spec)
+    cases = load_path_cases(cases_file, pmap)
+    checker = ShapelyCollisionCheck(pmap, cases.robot_radius_m)
+    names = _csv_list(planners)
+    classes = {name: registry.path_planner(name) for name in names}
+    rows = []
+    with _progress() as bar:
+        for name, cls in classes.items():
+            planner = cls(pmap, robot_radius_m=cases.robot_radius_m)
+            planner.plan(cases.starts[0], cases.goals[0])  # warm-up: compile before timing
+            task = bar.add_task(f"{name:6s}", total=len(cases.starts))
+            for index, (start, goal) in enumerate(zip(cases.starts, cases.goals)):
+                begin = time.perf_counter()
+                path = planner.plan(start, goal)
+                time_ms = 1000.0 * (time.perf_counter() - begin)
+                ok = path is not None
+                rows.append({
+                    "case": index, "planner": name,
+                    "length_m": f"{path.length_m:.3f}" if ok else "",
+                    "time_ms": f"{time_ms:.4f}", "waypoints": len(path.points) if ok else 0,
+                    "collision_free": checker.path_collision_free(path.points) if ok else "",
+                    "status": "ok" if ok else "failed",
+                })
+                bar.advance(task)
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    with out_file.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    for name in names:
+        mine = [r for r in rows if r["planner"] == name]
+        times = np.array([float(r["time_ms"]) for r in mine])
+        lengths = np.array([float(r["length_m"]) for r in mine if r["status"] == "ok"])
+        collisions = sum(1 for r in mine if r["collision_free"] is False)
+        failed = sum(1 for r in mine if r["status"] != "ok")
+        out.print(f"{name:6s} {len(mine)} cases: median {np.median(times):.3f} ms, mean {times.mean():.3f} ms, "
+                  f"mean length {lengths.mean() if len(lengths) else float('nan'):.2f} m, "
+                  f"{failed} failed, {collisions} colliding")
+    out.print(f"wrote {out_file}")
+
+
+@app.command()
+def plan(
+    problem_file: Path = typer.Option(..., "--problem", help="mrtpp-problem/1 file with cost matrices."),
+    solver: str = typer.Option("auction", "--solver", help="Task solver name."),
+    compat: Optional[str] = typer.Option(None, "--compat", help="'reference' = the released code's behaviour."),
+    time_limit_s: float = typer.Option(600.0, "--time-limit", help="Time limit [s]."),
+    seed: int = typer.Option(0, "--seed", help="Seed passed to the solver."),
+    out_file: Optional[Path] = typer.Option(None, "--out", help="mrtpp-solution/1 file to write."),
+) -> None:
+    """Solve one problem with one task solver and evaluate the routes with the one evaluator."""
+    from mrtpp import registry
+    from mrtpp.problem import evaluate, load_problem, lower_bound_m, solution_document
+
+    cls = registry.task_solver(solver)
+    problem = load_problem(problem_file)
+    settings = {}
+    if compat is not None:
+        if compat not in ("reference", "default"):
+            raise InputError(f"--compat '{compat}': expected 'reference' or 'default'")
+        if "compat" not in inspect.signature(cls).parameters:
+            raise InputError(f"solver '{solver}' has no --compat mode")
+        settings["compat"] = compat
+    instance = cls(**settings)
+    begin = time.perf_counter()
+    solution = instance.solve(problem, time_limit=time_limit_s, seed=seed)
+    solve_time_s = time.perf_counter() - begin
+    document = solution_document(problem, solution, solver=solver, solve_time_s=solve_time_s)
+    evaluation = evaluate(problem, solution)
+    if out_file is not None:
+        out_file.parent.mkdir(parents=True, exist_ok=True)
+        out_file.write_text(json.dumps(document, indent=1))
+    bound = lower_bound_m(problem)
+    gap = 100.0 * (evaluation.max_distance_m / bound - 1.0) if bound > 0 else float("nan")
+    out.print(f"{solver}{' (' + compat + ')' if compat else ''} on {problem.name}: "
+              f"largest route {evaluation.max_distance_m:.2f} m (lower bound {bound:.2f} m, gap {gap:.2f}%), "
+              f"total {evaluation.total_distance_m:.2f} m, solve {1000 * solve_time_s:.2f} ms, "
+              f"{'feasible' if evaluation.feasible else 'INFEASIBLE'}")
+    for violation in evaluation.violations:
+        out.print(f"  violation: {violation}")
+    if out_file is not None:
+        out.print(f"wrote {out_file}")
+    if not evaluation.feasible:
+        raise typer.Exit(1)
+
+
+def _executor(workers: Optional[int], scheduler: Optional[str]):
+    from mrtpp.bench.executors import DaskExecutor, LocalExecutor
+
+    if scheduler:
+        return DaskExecutor(scheduler), workers or os.cpu_count() or 1
+    workers = workers or os.cpu_count() or 1
+    return LocalExecutor(workers), workers
+
+
+def _run_grid(name: str, config, results_dir: Path, workers: Optional[int], scheduler: Optional[str]) -> None:
+    """Run a grid with progress bars, store rows, rebuild its report, print the end table and summary."""
+    from rich.table import Table
+
+    from mrtpp.bench.config import config_to_dict
+    from mrtpp.bench.runner import run_grid
+    from mrtpp.bench.store import ResultsStore
+    from mrtpp.report.build import build_report
+
+    executor, workers = _executor(workers, scheduler)
+    with ResultsStore(results_dir) as store:
+        store.save_grid(name, config_to_dict(config))
+    with _progress() as bar:
+        matrix_task = bar.add_task("cost matrices", total=None)
+        run_task = bar.add_task("solves", total=None, visible=False)
+
+        def on_matrix(spec, trial, done, total):
+            bar.update(matrix_task, description=f"{config.planner} matrices {spec} trial {trial}",
+                       completed=done, total=total)
+
+        def on_start(count):
+            bar.update(matrix_task, visible=False)
+            bar.update(run_task, total=count, visible=True)
+
+        def on_row(row):
+            bar.update(run_task, advance=1, description=f"{row['instance']} t{row['trial']} {row['solver']}: "
+                                                          f"{row['status']}")
+
+        try:
+            summary = run_grid(config, results_dir, executor, workers=workers, on_matrix=on_matrix,
+                               on_start=on_start, on_row=on_row)
+        except KeyboardInterrupt:
+            console.print("interrupted: every finished run is stored; run the same command again to resume")
+            raise typer.Exit(130)
+    with ResultsStore(results_dir) as store:
+        rows = store.rows()
+    written = build_report(name, config, rows, results_dir)
+    from mrtpp.report.build import grid_rows
+    from mrtpp.report.tables import summarise
+
+    table = summarise(grid_rows(config, rows), [e.label for e in config.solvers])
+    view = Table(title=f"{name}: largest route and solve time (mean ± std over trials)")
+    for column in ("instance", "solver", "n", "time [ms]", "largest [km]", "LB [km]", "gap %", "fail", "infeas"):
+        view.add_column(column, justify="right")
+    for r in table.itertuples():
+        view.add_row(r.instance, r.solver, str(r.trials), f"{1000 * r.time_s_mean:.4g} ± {1000 * r.time_s_std:.2g}",
+                     f"{r.dist_km_mean:.2f} ± {r.dist_km_std:.2f}", f"{r.lb_km_mean:.2f}", f"{r.gap_pct_mean:.2f}",
+                     str(r.timeouts + r.crashes), str(r.infeasible))
+    out.print(view)
+    failed = int((table["timeouts"] + table["crashes"]).sum()) if not table.empty else 0
+    infeasible = int(table["infeasible"].sum()) if not table.empty else 0
+    out.print(f"runs: {summary.runs} new, {summary.skipped} already stored")
+    out.print(f"failures (timeouts + crashes) in the grid: {failed}; infeasible solutions: {infeasible}")
+    out.print(f"wall time: {summary.wall_time_s:.1f} s; wrote " + ", ".join(str(p) for p in written))
+    if failed:
+        raise typer.Exit(1)
+
+
+@app.command()
+def bench(
+    spec: str = typer.Argument(..., metavar="SPEC", help="Instance spec such as T200R50."),
+    trials: Optional[int] = typer.Option(None, "--trials", help="Trials (instance draws)."),
+    solvers: Optional[str] = typer.Option(None, "--solvers", help="Comma-separated solver names, or 'all'."),
+    map_spec: Optional[str] = typer.Option(None, "--map", help="Built-in map name or map file."),
+    planner: Optional[str] = typer.Option(None, "--planner", help="Planner for the cost matrices."),
+    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Failure limit per solve [s]."),
+    budget_s: Optional[float] = typer.Option(None, "--budget", help="Search budget of the anytime baselines [s]."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
+    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (store, tables, plots)."),
+) -> None:
+    """Benchmark one instance spec; defaults from scenarios/bench.toml."""
+    from dataclasses import replace
+
+    from mrtpp.bench.config import Group, load_config, solver_entries, with_overrides
+    from mrtpp.scenario import parse_spec
+
+    name = parse_spec(spec).name
+    config = load_config("bench")
+    config = replace(config, name=f"bench-{name}", groups=(Group("", (name,)),))
+    config = with_overrides(config, trials=trials, map=map_spec, planner=planner, time_limit_s=time_limit_s,
+                            budget_s=budget_s, solvers=solver_entries(solvers) if solvers else None)
+    _run_grid(config.name, config, results_dir, workers, scheduler)
+
+
+@app.command()
+def reproduce(
+    what: str = typer.Argument(..., help="table1 (Table I) or another scenarios/*.toml grid such as smoke."),
+    trials: Optional[int] = typer.Option(None, "--trials", help="Override the scenario's trials."),
+    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Override the failure limit [s]."),
+    budget_s: Optional[float] = typer.Option(None, "--budget", help="Override the anytime search budget [s]."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
+    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder."),
+) -> None:
+    """Reproduce a whole scenario grid (resumable: finished runs are never redone)."""
+    from mrtpp.bench.config import load_config, with_overrides
+    from mrtpp.bench.estimate import estimate_seconds
+    from mrtpp.bench.store import ResultsStore
+
+    config = with_overrides(load_config(what), trials=trials, time_limit_s=time_limit_s, budget_s=budget_s)
+    results_dir.mkdir(parents=True, exist_ok=True)
+    with ResultsStore(results_dir) as store:
+        likely_s, worst_s, pending = estimate_seconds(config, store.rows())
+    where = "the cluster's workers" if scheduler else f"{workers or os.cpu_count() or 1} local worker(s)"
+    parallel = 1 if scheduler else (workers or os.cpu_count() or 1)
+    console.print(f"{config.name}: {pending} runs to do; estimated {likely_s / parallel / 3600:.1f} h of solving "
+                  f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
+                  f" on {where}, plus cost-matrix building")
+    _run_grid(config.name, config, results_dir, workers, scheduler)
+
+
+@app.command()
+def report(
+    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder with runs.sqlite."),
+) -> None:
+    """Rebuild every table and plot from the results store, without rerunning anything."""
+    from mrtpp.bench.config import config_from_dict
+    from mrtpp.bench.store import ResultsStore
+    from mrtpp.report.build import build_report
+
+    if not (results_dir / "runs.sqlite").exists():
+        raise InputError(f"{results_dir}: no runs.sqlite here; run `mrtpp bench` first")
+    with ResultsStore(results_dir) as store:
+        grids, rows = store.grids(), store.rows()
+    for name, data in sorted(grids.items()):
+        written = build_report(name, config_from_dict(data), rows, results_dir)
+        out.print(f"{name}: " + ", ".join(str(p) for p in written))
+
+
+@app.command()
+def perf(
+    quick: bool = typer.Option(False, "--quick", help="Fewer repetitions of the same workloads (about a minute)."),
+    out_file: Path = typer.Option(Path("results/perf.json"), "--out", help="JSON file to write."),
+    check_file: Optional[Path] = typer.Option(None, "--check", help="Baseline JSON: fail on regressions."),
+    tolerance: float = typer.Option(0.30, "--tolerance", help="Allowed calibrated slowdown (0.30 = 30%)."),
+) -> None:
+    """Measure solve and query times (medians, calibrated) and optionally check them against a baseline."""
+    from rich.table import Table
+
+    from mrtpp.perf import check, load_perf, run_perf
+
+    baseline = load_perf(check_file) if check_file else None
+    begin = time.perf_counter()
+    with console.status("perf") as status:
+        result = run_perf(quick, progress=lambda name: status.update(f"perf: {name}"))
+    out_file.parent.mkdir(parents=True, exist_ok=True)
+    out_file.write_text(json.dumps(result, indent=1))
+    view = Table(title=f"mrtpp perf{' --quick' if quick else ''} ({time.perf_counter() - begin:.0f} s)")
+    for column in ("metric", "median", "calibrated", "reps", "IQR %", "baseline", "ratio"):
+        view.add_column(column, justify="right")
+    for name, metric in result["metrics"].items():
+        base = baseline["metrics"].get(name) if baseline else None
+        view.add_row(name, f"{metric['raw']:.4g} {metric['unit']}", f"{metric['calibrated']:.4g}",
+                     str(metric["repetitions"]), f"{metric['spread_pct']:.1f}",
+                     f"{base['raw']:.4g} {base['unit']}" if base else "",
+                     f"{metric['calibrated'] / base['calibrated']:.2f}" if base else "")
+    out.print(view)
+    out.print(f"wrote {out_file}")
+    if baseline is not None:
+        problems = check(result, baseline, tolerance)
+        for line in problems:
+            print(f"perf regression: {line}", file=sys.stderr)
+        if problems:
+            raise typer.Exit(1)
+        out.print(f"perf check against {check_file}: pass ({len(baseline['metrics'])} metrics, "
+                  f"{len(baseline.get('quality', {}))} quality figures)")

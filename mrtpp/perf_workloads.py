@@ -1,0 +1,109 @@
+"""The fixed workloads of ``mrtpp perf``: seeded, on the built-in large map, identical in quick and full runs.
+
+- OVS and exact single queries on 200 seeded free start/goal pairs (milliseconds per query);
+- the OVS cost matrices of a seeded T200R20 instance, one worker process (seconds per build);
+- ``auction`` and ``lrca`` on seeded T200R20 and T500R50 instances whose matrices come from the exact
+  planner (milliseconds per solve).
+
+Quality figures: the summed path lengths of both planners on the fixed pairs and the largest route of each
+solver on each instance. All are deterministic, so any change is a change of behaviour.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+PERF_SEED = 20251214
+N_PAIRS = 200
+
+
+@dataclass
+class Workload:
+    """One metric: ``prepare`` once (untimed), ``run`` repeatedly (timed), ``quality`` after."""
+
+    name: str
+    unit: str
+    prepare: Callable[[], None]
+    run: Callable[[], object]
+    quality: Callable[[], dict]
+    quick_reps: int
+    full_reps: int
+    per: int = 1
+    warm_up: bool = True  # run once untimed before measuring
+
+
+def _free_pairs(model, pmap, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    xmin, ymin, xmax, ymax = pmap.task_area
+    points = np.empty((0, 2))
+    while len(points) < 2 * n:
+        candidates = np.column_stack([rng.uniform(xmin, xmax, 4 * n), rng.uniform(ymin, ymax, 4 * n)])
+        points = np.vstack([points, candidates[model.points_free(candidates)]])
+    return points[:n], points[n:2 * n]
+
+
+def workloads() -> list[Workload]:
+    """Every workload, in measuring order (each prepares its own inputs lazily)."""
+    from baselines.paths.visgraph import VisibilityGraphPlanner
+    from mrtpp.costs import build_cost_matrices
+    from mrtpp.maps import load_map
+    from mrtpp.planning.collision import CollisionModel
+    from mrtpp.planning.ovs import OVSPlanner
+    from mrtpp.problem import Problem, Solution, evaluate
+    from mrtpp.registry import task_solver
+    from mrtpp.scenario import draw_instance
+
+    pmap = load_map("large")
+    model = CollisionModel.from_map(pmap)
+    starts, goals = _free_pairs(model, pmap, N_PAIRS, PERF_SEED)
+    state: dict = {}
+
+    def query_load(name: str, planner_cls) -> Workload:
+        def prepare():
+            state[name] = planner_cls(pmap)
+
+        def run():
+            planner = state[name]
+            return [planner.plan(s, g) for s, g in zip(starts, goals)]
+
+        def quality():
+            paths = run()
+            return {f"{name}_length_sum_m": round(float(sum(p.length_m for p in paths if p is not None)), 6),
+                    f"{name}_failures": sum(p is None for p in paths)}
+
+        return Workload(f"{name}_query_large", "ms", prepare, run, quality, 5, 15, per=N_PAIRS)
+
+    matrix_instance = draw_instance(pmap, "T200R20", PERF_SEED)
+
+    def matrix_prepare():  # compiles the batch kernels on a tiny instance, so no timed run pays for it
+        build_cost_matrices(pmap, draw_instance(pmap, "T5R2", PERF_SEED), "ovs", workers=1, cache_dir=None)
+
+    def matrix_run():
+        return build_cost_matrices(pmap, matrix_instance, "ovs", workers=1, cache_dir=None)
+
+    def problem_for(spec: str) -> Problem:
+        if spec not in state:
+            instance = draw_instance(pmap, spec, PERF_SEED)
+            matrices = build_cost_matrices(pmap, instance, "exact", workers=1, cache_dir=None)
+            state[spec] = Problem.from_matrices(spec, instance.robots, instance.tasks, matrices.C_rt,
+                                                matrices.C_t, matrices.C_tr, map=pmap.name)
+        return state[spec]
+
+    def solver_load(solver: str, spec: str) -> Workload:
+        def run():
+            return task_solver(solver)().solve(problem_for(spec), time_limit=600.0, seed=0)
+
+        def quality():
+            evaluation = evaluate(problem_for(spec), Solution(run().routes))
+            return {f"{solver}_{spec}_largest_m": round(evaluation.max_distance_m, 6)}
+
+        return Workload(f"{solver}_{spec}", "ms", lambda: problem_for(spec), run, quality, 7, 21)
+
+    loads = [query_load("ovs", OVSPlanner), query_load("exact", VisibilityGraphPlanner),
+             Workload("ovs_matrix_T200R20", "s", matrix_prepare, matrix_run, lambda: {}, 1, 3, warm_up=False)]
+    for spec in ("T200R20", "T500R50"):
+        loads += [solver_load("auction", spec), solver_load("lrca", spec)]
+    return loads

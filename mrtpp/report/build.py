@@ -1,0 +1,59 @@
+"""Rebuild every table and plot of a grid from the results store (``mrtpp report``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mrtpp import registry
+from mrtpp.bench.config import BenchConfig
+from mrtpp.maps import load_map
+from mrtpp.report.plots import plot_groups, plot_routes
+from mrtpp.scenario import draw_instance
+from mrtpp.report.tables import summarise, write_tables
+
+
+def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
+    """The stored rows that belong to ``config``'s grid (same instances, trials, solvers and settings)."""
+    wanted = {(spec, trial, entry.label, config.config_hash(entry)): group.name
+              for group in config.groups for spec in group.instances for trial in range(config.trials)
+              for entry in config.solvers}
+    picked = []
+    for row in rows:
+        group = wanted.get((row["instance"], row["trial"], row["solver"], row["config_hash"]))
+        if group is not None:
+            picked.append({**row, "grp": group})
+    return picked
+
+
+def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: str | Path) -> list[Path]:
+    """Write ``<name>.csv``, ``<name>.md`` and ``<name>.png`` under ``results_dir``; return the paths."""
+    results_dir = Path(results_dir)
+    mine = grid_rows(config, rows)
+    instances = [spec for group in config.groups for spec in group.instances]
+    table = summarise(mine, [entry.label for entry in config.solvers], instances)
+    written = list(write_tables(table, results_dir / name))
+    if not table.empty:
+        written.append(plot_groups(table, results_dir / f"{name}.png"))
+        picture = plot_instance_routes(config, mine, results_dir / f"{name}-routes.png")
+        if picture is not None:
+            written.append(picture)
+    return written
+
+
+def plot_instance_routes(config: BenchConfig, rows: list[dict], out_png: Path, solver: str = "auction") -> Path | None:
+    """Fig. 4 style picture of the first stored trial of the grid's first instance.
+
+    Shows ``solver``'s routes (or the first solver with routes), each leg replanned with the grid's
+    planner; the instance is redrawn from the stored seed.
+    """
+    first = config.groups[0].instances[0]
+    candidates = [r for r in rows if r["instance"] == first and r["routes"]]
+    if not candidates:
+        return None
+    chosen = min(candidates, key=lambda r: (r["solver"] != solver, r["trial"]))
+    pmap = load_map(config.map)
+    instance = draw_instance(pmap, first, chosen["seed"], robot_radius_m=config.robot_radius_m)
+    planner = registry.path_planner(config.planner)(pmap, robot_radius_m=config.robot_radius_m)
+    title = (f"{first} trial {chosen['trial']}: {chosen['solver']}, largest route "
+             f"{chosen['max_distance_m'] / 1000:.2f} km ({chosen['status']})")
+    return plot_routes(pmap, instance.robots, instance.tasks, chosen["routes"], planner, out_png, title)

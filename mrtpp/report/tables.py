@@ -1,0 +1,108 @@
+"""Table-I-style summaries built from stored runs only (nothing is rerun).
+
+Rules of the paper (Section V-B): a run past its limit, or one that crashed, counts as the limit and the
+penalty distance (stored that way by the runner). Infeasible runs keep their real distances, are counted
+in their own column and flagged in the markdown next to the distance they contribute to.
+The lower bound is ``max_j min_i (C_rt[i, j] + C_tr[j, i])`` per instance; the gap is the largest route
+over that bound, in percent, averaged over the trials.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+COLUMNS = ["group", "instance", "solver", "trials", "time_s_mean", "time_s_std", "dist_km_mean",
+           "dist_km_std", "lb_km_mean", "gap_pct_mean", "timeouts", "crashes", "infeasible"]
+
+
+def _spec_order(instance: str) -> tuple[int, int]:
+    tasks, robots = instance[1:].split("R")
+    return int(tasks), int(robots)
+
+
+def summarise(rows: list[dict], solver_order: list[str] | None = None,
+              instance_order: list[str] | None = None) -> pd.DataFrame:
+    """One line per (group, instance, solver): means and standard deviations over the trials."""
+    if not rows:
+        return pd.DataFrame(columns=COLUMNS)
+    frame = pd.DataFrame(rows)
+    frame["gap_pct"] = 100.0 * (frame["max_distance_m"] / frame["lower_bound_m"] - 1.0)
+    grouped = frame.groupby(["grp", "instance", "solver"], sort=False)
+    table = pd.DataFrame({
+        "trials": grouped.size(),
+        "time_s_mean": grouped["solve_time_s"].mean(),
+        "time_s_std": grouped["solve_time_s"].std(ddof=0),
+        "dist_km_mean": grouped["max_distance_m"].mean() / 1000.0,
+        "dist_km_std": grouped["max_distance_m"].std(ddof=0) / 1000.0,
+        "lb_km_mean": grouped["lower_bound_m"].mean() / 1000.0,
+        "gap_pct_mean": grouped["gap_pct"].mean(),
+        "timeouts": grouped["status"].apply(lambda s: int((s == "timeout").sum())),
+        "crashes": grouped["status"].apply(lambda s: int((s == "crashed").sum())),
+        "infeasible": grouped["status"].apply(lambda s: int((s == "infeasible").sum())),
+    }).reset_index().rename(columns={"grp": "group"})
+    solvers = solver_order or list(dict.fromkeys(frame["solver"]))
+    instances = instance_order or sorted(set(frame["instance"]), key=_spec_order)
+    table["_s"] = table["solver"].map({name: k for k, name in enumerate(solvers)})
+    table["_i"] = table["instance"].map({name: k for k, name in enumerate(instances)})
+    table["_g"] = table["group"].map({name: k for k, name in enumerate(dict.fromkeys(frame["grp"]))})
+    table = table.sort_values(["_g", "_i", "_s"]).drop(columns=["_s", "_i", "_g"])
+    return table[COLUMNS].reset_index(drop=True)
+
+
+def _cell(mean: float, std: float, bold: bool, digits: int | None) -> str:
+    """``mean ± std`` with fixed decimals, or three significant digits when ``digits`` is None."""
+    text = f"{mean:.3g} ± {std:.2g}" if digits is None else f"{mean:.{digits}f} ± {std:.{digits}f}"
+    return f"**{text}**" if bold else text
+
+
+def to_markdown(table: pd.DataFrame) -> str:
+    """The paper's layout: one row per instance, time [s] and largest route [km] per solver.
+
+    The best mean of each instance is bold; ``†n`` marks n infeasible runs, ``⏱n`` n timeouts or crashes.
+    Lower bound and each solver's mean gap follow in a second table.
+    """
+    if table.empty:
+        return "_no runs stored_\n"
+    solvers = list(dict.fromkeys(table["solver"]))
+    head = ["Group", "Instance"] + [f"{s} time [s]" for s in solvers] + [f"{s} dist [km]" for s in solvers]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    gaps_head = ["Instance", "LB [km]"] + [f"{s} gap [%]" for s in solvers]
+    gaps = ["| " + " | ".join(gaps_head) + " |", "|" + "---|" * len(gaps_head)]
+    for (group, instance), part in table.groupby(["group", "instance"], sort=False):
+        part = part.set_index("solver")
+        best_time = part["time_s_mean"].min()
+        best_dist = part["dist_km_mean"].min()
+        times, dists, gap_cells = [], [], []
+        for solver in solvers:
+            if solver not in part.index:
+                times.append("")
+                dists.append("")
+                gap_cells.append("")
+                continue
+            r = part.loc[solver]
+            times.append(_cell(r.time_s_mean, r.time_s_std, np.isclose(r.time_s_mean, best_time), None))
+            marks = ""
+            if r.infeasible:
+                marks += f" †{int(r.infeasible)}"
+            if r.timeouts + r.crashes:
+                marks += f" ⏱{int(r.timeouts + r.crashes)}"
+            dists.append(_cell(r.dist_km_mean, r.dist_km_std, np.isclose(r.dist_km_mean, best_dist), 2) + marks)
+            gap_cells.append(f"{r.gap_pct_mean:.2f}")
+        lines.append("| " + " | ".join([group, instance] + times + dists) + " |")
+        gaps.append("| " + " | ".join([instance, f"{part['lb_km_mean'].iloc[0]:.2f}"] + gap_cells) + " |")
+    legend = ("\nBold: best mean per instance. †n: n runs infeasible (kept with their real distance). "
+              "⏱n: n runs timed out or crashed (scored as the time limit and the penalty distance).\n")
+    return "\n".join(lines) + "\n" + legend + "\n" + "\n".join(gaps) + "\n"
+
+
+def write_tables(table: pd.DataFrame, stem: str | Path) -> tuple[Path, Path]:
+    """Write ``<stem>.csv`` and ``<stem>.md``."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
+    table.to_csv(csv_path, index=False, float_format="%.6g")
+    md_path.write_text(to_markdown(table))
+    return csv_path, md_path

@@ -1,0 +1,147 @@
+"""The command line end to end: outputs, and bad input as one line on stderr with exit code 2."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tests.conftest import REPO
+
+
+def mrtpp(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "mrtpp", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd or REPO, timeout=300)
+
+
+def assert_bad_input(result, *needles):
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+
+
+def test_maps_list_names_every_builtin_map():
+    result = mrtpp("maps", "list")
+    assert result.returncode == 0, result.stderr
+    for name in ("large", "medium", "small"):
+        assert name in result.stdout
+
+
+def test_maps_show_and_generate(tmp_path):
+    png = tmp_path / "small.png"
+    assert mrtpp("maps", "show", "small", "--out", png).returncode == 0
+    assert png.stat().st_size > 1000
+    out = tmp_path / "gen.json"
+    result = mrtpp("maps", "generate", "small", "--seed", 5, "--out", out)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(out.read_text())["format"] == "mrtpp-map/1"
+
+
+def test_matrix_writes_matrices_and_reports_speed(tmp_path):
+    out = tmp_path / "m.npz"
+    result = mrtpp("matrix", "--map", "large", "--instance", "T10R2", "--seed", 1, "--planner", "exact",
+                   "--out", out, "--no-cache")
+    assert result.returncode == 0, result.stderr
+    assert "pairs/s" in result.stdout
+    with np.load(out) as data:
+        assert data["C_t"].shape == (10, 10) and data["C_rt"].shape == (2, 10) and data["C_tr"].shape == (10, 2)
+
+
+def test_paths_csv_has_the_design_columns(tmp_path):
+    cases = tmp_path / "cases.json"
+    cases.write_text(json.dumps({"format": "mrtpp-path-cases/1", "map": "large", "robot_radius": 2.5,
+                                 "cases": [{"start": [100.0, 100.0], "goal": [5900.0, 3900.0]},
+                                           {"start": [3000.0, 200.0], "goal": [3100.0, 3800.0]}]}))
+    out = tmp_path / "paths.csv"
+    result = mrtpp("paths", "--map", "large", "--cases", cases, "--planners", "ovs,exact", "--out", out)
+    assert result.returncode == 0, result.stderr
+    rows = list(csv.DictReader(out.open()))
+    assert list(rows[0]) == ["case", "planner", "length_m", "time_ms", "waypoints", "collision_free", "status"]
+    assert [(r["case"], r["planner"]) for r in rows] == [("0", "ovs"), ("1", "ovs"), ("0", "exact"), ("1", "exact")]
+    assert all(r["collision_free"] == "True" and r["status"] == "ok" for r in rows)
+    by = {(r["case"], r["planner"]): float(r["length_m"]) for r in rows}
+    assert by[("0", "exact")] <= by[("0", "ovs")] + 1e-6
+
+
+def test_malformed_map_json(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert_bad_input(mrtpp("maps", "show", bad, "--out", tmp_path / "x.png"), "bad.json")
+
+
+def test_map_with_a_two_vertex_polygon(tmp_path):
+    bad = tmp_path / "thin.json"
+    bad.write_text(json.dumps({"format": "mrtpp-map/1", "name": "thin", "bounds": [0, 0, 10, 10],
+                               "obstacles": [[[1, 1], [2, 2]]], "task_area": [0, 0, 10, 10],
+                               "depot_area": [9, 0, 10, 10]}))
+    assert_bad_input(mrtpp("matrix", "--map", bad, "--instance", "T2R1", "--out", tmp_path / "m.npz"),
+                     "thin.json", "obstacle 0")
+
+
+@pytest.mark.parametrize("spec", ["T0R5", "banana"])
+def test_bad_instance_spec(spec, tmp_path):
+    assert_bad_input(mrtpp("matrix", "--map", "large", "--instance", spec, "--out", tmp_path / "m.npz"), spec)
+
+
+def test_start_inside_an_obstacle(tmp_path):
+    import shapely
+
+    from mrtpp.maps import load_map
+
+    point = shapely.Polygon(load_map("large").obstacles[0]).representative_point()
+    inside = [point.x, point.y]
+    cases = tmp_path / "cases.json"
+    cases.write_text(json.dumps({"format": "mrtpp-path-cases/1", "map": "large", "robot_radius": 2.5,
+                                 "cases": [{"start": [100.0, 100.0], "goal": [5900.0, 3900.0]},
+                                           {"start": inside, "goal": [5900.0, 3900.0]}]}))
+    assert_bad_input(mrtpp("paths", "--map", "large", "--cases", cases, "--out", tmp_path / "p.csv"),
+                     "cases.json", "case 1 start", "obstacle")
+
+
+def test_unknown_planner(tmp_path):
+    assert_bad_input(mrtpp("matrix", "--map", "large", "--instance", "T2R1", "--planner", "teleport",
+                           "--out", tmp_path / "m.npz"), "teleport")
+
+
+def test_plan_writes_a_solution_document(shared_dir, tmp_path):
+    out = tmp_path / "sol.json"
+    result = mrtpp("plan", "--problem", shared_dir / "fixtures/auction/T30R5-s2-exact.json", "--solver", "auction",
+                   "--out", out)
+    assert result.returncode == 0, result.stderr
+    document = json.loads(out.read_text())
+    assert document["format"] == "mrtpp-solution/1" and document["feasible"] is True
+    for key in ("routes", "distances", "max_distance", "total_distance", "violations", "solve_time_s"):
+        assert key in document
+    assert "largest route" in result.stdout and "lower bound" in result.stdout
+
+
+def test_plan_reference_reproduces_the_released_routes(shared_dir, tmp_path):
+    problem = shared_dir / "fixtures/auction/T200R20-s1-exact.json"
+    out = tmp_path / "sol.json"
+    result = mrtpp("plan", "--problem", problem, "--solver", "lrca", "--compat", "reference", "--out", out)
+    expected = json.loads(problem.read_text())["expected"]["reference"]["lrca"]["routes"]
+    assert json.loads(out.read_text())["routes"] == expected
+    assert result.returncode == 1 and "more than" in result.stdout  # the released routes exceed max_tasks
+
+
+def test_plan_unknown_solver(shared_dir):
+    assert_bad_input(mrtpp("plan", "--problem", shared_dir / "fixtures/auction/T30R5-s2-exact.json",
+                           "--solver", "magic"), "magic")
+
+
+def test_plan_problem_with_a_negative_cost(shared_dir, tmp_path):
+    data = json.loads((shared_dir / "fixtures/auction/T30R5-s2-exact.json").read_text())
+    data["costs"]["task_task"][3][4] = -1.0
+    bad = tmp_path / "neg.json"
+    bad.write_text(json.dumps(data))
+    assert_bad_input(mrtpp("plan", "--problem", bad, "--solver", "auction"), "neg.json", "task_task")
+
+
+def test_plan_compat_for_a_solver_without_it(shared_dir, monkeypatch):
+    assert_bad_input(mrtpp("plan", "--problem", shared_dir / "fixtures/auction/T30R5-s2-exact.json",
+                           "--solver", "auction", "--compat", "sideways"), "sideways")

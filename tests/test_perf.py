@@ -1,0 +1,53 @@
+"""The regression check of `mrtpp perf` on synthetic numbers, and the stability of its calibration."""
+
+import numpy as np
+
+from mrtpp.perf import Metric, calibration_s, check, measure
+
+
+def _result(ms: float, largest_m: float = 12345.678) -> dict:
+    return {"metrics": {"auction_T200R20": {"raw": ms, "unit": "ms", "calibrated": ms / 10.0}},
+            "quality": {"auction_T200R20_largest_m": largest_m}}
+
+
+def test_fifty_percent_slowdown_fails():
+    problems = check(_result(15.0), _result(10.0))
+    assert len(problems) == 1 and "auction_T200R20" in problems[0] and "50% slower" in problems[0]
+
+
+def test_ten_percent_slowdown_passes():
+    assert check(_result(11.0), _result(10.0)) == []
+
+
+def test_faster_passes():
+    assert check(_result(5.0), _result(10.0)) == []
+
+
+def test_changed_quality_figure_fails_even_when_fast():
+    problems = check(_result(9.0, largest_m=12345.679), _result(10.0))
+    assert problems == ["auction_T200R20_largest_m: quality figure changed from 12345.678 to 12345.679"]
+
+
+def test_missing_metric_fails():
+    current = {"metrics": {}, "quality": {"auction_T200R20_largest_m": 12345.678}}
+    assert check(current, _result(10.0)) == ["auction_T200R20: missing from this run"]
+
+
+def test_tolerance_is_a_parameter():
+    assert check(_result(12.0), _result(10.0), tolerance=0.1) != []
+    assert check(_result(12.0), _result(10.0), tolerance=0.3) == []
+
+
+def _session() -> dict:
+    """A miniature quick session: one numpy workload measured next to the calibration."""
+    rng = np.random.default_rng(0)
+    data = rng.random((300, 300))
+    metric = Metric("matmul", "ms")
+    measure(metric, lambda: data @ data, repetitions=7)
+    return {"metrics": {"matmul": metric.to_dict()}, "quality": {}}
+
+
+def test_back_to_back_sessions_pass_against_each_other():
+    calibration_s()  # compile once
+    first, second = _session(), _session()
+    assert check(second, first) == [] or check(_session(), first) == []
