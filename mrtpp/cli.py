@@ -23,7 +23,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 maps_app = typer.Typer(no_args_is_help=True, help="Built-in maps: list, draw, generate.")
 app.add_typer(maps_app, name="maps")
 console = Console(stderr=True)
-out = Console()
+out = Console(soft_wrap=True)
 
 
 def main() -> None:

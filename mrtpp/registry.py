@@ -1,11 +1,15 @@
 """Names of every path planner and task solver, resolved lazily to their classes.
 
-Adding a method is one module and one line here (as ann-benchmarks' algorithm adapters).
+Adding a method is one module and one line here (as ann-benchmarks' algorithm adapters). A solver or
+planner of your own can also be plugged in without editing the package, through the environment:
+``MRTPP_SOLVERS="mine=my_package.module:MySolver"`` (and ``MRTPP_PLANNERS`` likewise; several entries
+separated by commas). ``mrtpp bench --solvers mine`` then runs it like any built-in solver.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 
 from mrtpp.errors import InputError
 
@@ -23,6 +27,22 @@ TASK_SOLVERS: dict[str, str] = {
 }
 
 
+def _plugins(variable: str) -> dict[str, str]:
+    entries = {}
+    for item in os.environ.get(variable, "").split(","):
+        name, sep, target = item.strip().partition("=")
+        if not item.strip():
+            continue
+        if not sep or ":" not in target:
+            raise InputError(f"{variable}: entry '{item.strip()}' is not name=module:Class")
+        entries[name.strip()] = target.strip()
+    return entries
+
+
+PATH_PLANNERS.update(_plugins("MRTPP_PLANNERS"))
+TASK_SOLVERS.update(_plugins("MRTPP_SOLVERS"))
+
+
 def _resolve(table: dict[str, str], kind: str, name: str):
     try:
         target = table[name]
@@ -30,7 +50,10 @@ def _resolve(table: dict[str, str], kind: str, name: str):
         known = ", ".join(sorted(table))
         raise InputError(f"unknown {kind} '{name}' (known: {known})") from None
     module_name, _, attr = target.partition(":")
-    return getattr(importlib.import_module(module_name), attr)
+    try:
+        return getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError) as err:
+        raise InputError(f"{kind} '{name}': cannot load {target} ({err})") from None
 
 
 def path_planner(name: str):

@@ -13,7 +13,10 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import pickle
 import signal
+import subprocess
+import sys
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -23,6 +26,7 @@ from mrtpp import registry
 from mrtpp.problem import Problem
 
 _FORK = multiprocessing.get_context("fork")
+_INTERPRETER_START_S = 30.0  # allowance for a fresh interpreter to import the solver and load its kernels
 
 
 @dataclass
@@ -36,8 +40,8 @@ class SolveOutcome:
     error: str | None = None
 
 
-def _child(conn: Connection, problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> None:
-    os.setpgid(0, 0)
+def solve_once(problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> tuple:
+    """Build the solver, warm it up (untimed), time one ``solve``: ``(status, time, routes, info, error)``."""
     try:
         instance = registry.task_solver(solver)(**settings)
         warm_up = getattr(instance, "warm_up", None)
@@ -47,10 +51,16 @@ def _child(conn: Connection, problem: Problem, solver: str, settings: dict, time
         solution = instance.solve(problem, time_limit=time_limit_s, seed=seed)
         solve_time_s = time.perf_counter() - begin
         routes = [[int(task) for task in route] for route in solution.routes]
-        conn.send(("returned", solve_time_s, routes, dict(solution.info), None))
+        return ("returned", solve_time_s, routes, dict(solution.info), None)
     except BaseException as err:  # noqa: BLE001 - every failure of a solver is a recorded crash
         message = f"{type(err).__name__}: {err}".strip()
-        conn.send(("crashed", None, None, {}, message + "\n" + traceback.format_exc(limit=5)))
+        return ("crashed", None, None, {}, message + "\n" + traceback.format_exc(limit=5))
+
+
+def _child(conn: Connection, problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> None:
+    os.setpgid(0, 0)
+    try:
+        conn.send(solve_once(problem, solver, settings, time_limit_s, seed))
     finally:
         conn.close()
 
@@ -101,8 +111,28 @@ class IsolatedSolve:
 
 def solve_isolated(problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int,
                    grace_s: float = 5.0) -> SolveOutcome:
-    """Blocking form (used by Dask workers): start, wait up to the limit plus grace, collect or kill."""
-    run = IsolatedSolve(problem, solver, settings, time_limit_s, seed, grace_s)
-    if run.conn.poll(max(0.0, run.deadline - time.monotonic())):
-        return run.result()
-    return run.kill()
+    """Blocking form (used by Dask workers): start, wait up to the limit plus grace, collect or kill.
+
+    A daemonic process (a Dask worker) may not fork multiprocessing children, so there the child is a
+    fresh interpreter (``python -m mrtpp.bench.child``) fed the job through its standard input; it
+    imports the solver and loads its compiled kernels before the timed call, like the forked child.
+    """
+    if not multiprocessing.current_process().daemon:
+        run = IsolatedSolve(problem, solver, settings, time_limit_s, seed, grace_s)
+        if run.conn.poll(max(0.0, run.deadline - time.monotonic())):
+            return run.result()
+        return run.kill()
+    job = pickle.dumps((problem, solver, settings, time_limit_s, seed, registry.TASK_SOLVERS))
+    child = subprocess.Popen([sys.executable, "-m", "mrtpp.bench.child"], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        answer, errors = child.communicate(job, timeout=time_limit_s + grace_s + _INTERPRETER_START_S)
+    except subprocess.TimeoutExpired:
+        os.killpg(child.pid, signal.SIGKILL)
+        child.communicate()
+        return SolveOutcome("timeout", error=f"no answer within {time_limit_s:g} s plus grace")
+    if child.returncode != 0 or not answer:
+        tail = errors.decode(errors="replace").strip().splitlines()[-1:] or [f"exit code {child.returncode}"]
+        return SolveOutcome("crashed", error=f"solver process died ({tail[0]})")
+    status, solve_time_s, routes, info, error = pickle.loads(answer)
+    return SolveOutcome(status, solve_time_s, routes, info, error)

@@ -1,0 +1,63 @@
+"""Test-only task solvers that misbehave on purpose: they exercise the harness's isolation."""
+
+import os
+import signal
+import time
+
+from mrtpp.problem import Solution
+
+
+def _round_robin(problem) -> Solution:
+    routes = [[] for _ in range(problem.n_robots)]
+    for task in range(problem.n_tasks):
+        routes[task % problem.n_robots].append(task)
+    return Solution(routes)
+
+
+class SleepySolver:
+    """Valid round-robin routes after a short nap (long enough to be caught mid-grid)."""
+
+    name = "sleepy"
+
+    def solve(self, problem, *, time_limit, seed):
+        time.sleep(0.4)
+        return _round_robin(problem)
+
+
+class SlowSolver:
+    """Never finishes on its own."""
+
+    name = "slow"
+
+    def solve(self, problem, *, time_limit, seed):
+        while True:
+            time.sleep(1.0)
+
+
+class SegfaultSolver:
+    """Dies as a crashing native library would."""
+
+    name = "segfault"
+
+    def solve(self, problem, *, time_limit, seed):
+        os.kill(os.getpid(), signal.SIGSEGV)
+
+
+class RaisingSolver:
+    """Raises an ordinary exception."""
+
+    name = "raising"
+
+    def solve(self, problem, *, time_limit, seed):
+        raise RuntimeError("deliberate failure")
+
+
+class ForgetfulSolver:
+    """Returns routes that leave a task out: an invalid solution."""
+
+    name = "forgetful"
+
+    def solve(self, problem, *, time_limit, seed):
+        routes = _round_robin(problem).routes
+        routes[0] = routes[0][1:]
+        return Solution(routes)

@@ -1,0 +1,146 @@
+"""The benchmark harness end to end: outputs, failure isolation, resume after SIGKILL, Dask = local."""
+
+import csv
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from dataclasses import replace
+
+import pytest
+
+from mrtpp import registry
+from mrtpp.bench.config import BenchConfig, Group, SolverEntry, load_config, solver_entries
+from mrtpp.bench.executors import DaskExecutor, LocalExecutor
+from mrtpp.bench.runner import run_grid
+from mrtpp.bench.store import ResultsStore
+from mrtpp.errors import InputError
+from mrtpp.report.build import build_report
+from mrtpp.report.tables import COLUMNS
+from tests.conftest import REPO
+
+TEST_SOLVERS = {name: f"tests.solvers_for_tests:{cls}" for name, cls in [
+    ("sleepy", "SleepySolver"), ("slow", "SlowSolver"), ("segfault", "SegfaultSolver"),
+    ("raising", "RaisingSolver"), ("forgetful", "ForgetfulSolver")]}
+
+
+def small_config(solvers, **changes) -> BenchConfig:
+    config = BenchConfig(name="test", groups=(Group("g", ("T8R2", "T12R3")),), solvers=tuple(solvers), trials=2,
+                         time_limit_s=30.0, grace_s=1.0, budget_s=1.0)
+    return replace(config, **changes)
+
+
+@pytest.fixture
+def test_solvers(monkeypatch):
+    for name, target in TEST_SOLVERS.items():
+        monkeypatch.setitem(registry.TASK_SOLVERS, name, target)
+
+
+def test_smoke_grid_with_every_registered_solver(tmp_path):
+    config = small_config(solver_entries("all"))
+    summary = run_grid(config, tmp_path, LocalExecutor(2), workers=2)
+    expected = 2 * 2 * len(registry.TASK_SOLVERS)
+    assert summary.runs == expected and summary.skipped == 0
+    with ResultsStore(tmp_path) as store:
+        rows = store.rows()
+    assert len(rows) == expected
+    assert {r["status"] for r in rows} <= {"ok", "infeasible"}
+    written = build_report("test", config, rows, tmp_path)
+    table = list(csv.DictReader((tmp_path / "test.csv").open()))
+    assert list(table[0]) == COLUMNS and len(table) == 2 * len(registry.TASK_SOLVERS)
+    assert "**" in (tmp_path / "test.md").read_text()
+    assert (tmp_path / "test.png").stat().st_size > 0 and (tmp_path / "test-routes.png").stat().st_size > 0
+    assert len(written) == 4
+    again = run_grid(config, tmp_path, LocalExecutor(2), workers=2)
+    assert again.runs == 0 and again.skipped == expected
+
+
+def test_timeouts_crashes_and_invalid_routes_are_recorded(tmp_path, test_solvers):
+    names = ["auction", "slow", "segfault", "raising", "forgetful"]
+    config = small_config([SolverEntry(n, n) for n in names], groups=(Group("g", ("T8R2",)),), trials=1,
+                          time_limit_s=1.5, grace_s=0.5, budget_s=1.0)
+    begin = time.monotonic()
+    run_grid(config, tmp_path, LocalExecutor(2), workers=2)
+    assert time.monotonic() - begin < 60  # liveness: the slow solver did not stall the grid
+    with ResultsStore(tmp_path) as store:
+        rows = {r["solver"]: r for r in store.rows()}
+    assert rows["auction"]["status"] == "ok"
+    assert rows["slow"]["status"] == "timeout"
+    assert rows["slow"]["solve_time_s"] == 1.5 and rows["slow"]["max_distance_m"] == 30000.0
+    assert rows["segfault"]["status"] == "crashed" and "signal 11" in rows["segfault"]["error"]
+    assert rows["raising"]["status"] == "crashed" and "deliberate failure" in rows["raising"]["error"]
+    assert rows["forgetful"]["status"] == "infeasible"
+    assert any("task 0" in v for v in rows["forgetful"]["violations"])
+
+
+def test_resume_after_sigkill_loses_nothing_and_repeats_nothing(tmp_path):
+    scenario = tmp_path / "resume.toml"
+    scenario.write_text('name = "resume"\ntrials = 3\ntime_limit_s = 30\nbudget_s = 1\n'
+                        '[[groups]]\nname = "g"\ninstances = ["T6R2", "T9R3"]\n'
+                        '[[solvers]]\nname = "sleepy"\n[[solvers]]\nname = "auction"\n')
+    results = tmp_path / "results"
+    env = {**os.environ, "MRTPP_SOLVERS": ",".join(f"{k}={v}" for k, v in TEST_SOLVERS.items())}
+    command = [sys.executable, "-m", "mrtpp", "reproduce", str(scenario), "--results", str(results), "--workers", "1"]
+    coordinator = subprocess.Popen(command, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    database = results / "runs.sqlite"
+    stored_before = []
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if database.exists():
+            with sqlite3.connect(database) as db:
+                stored_before = db.execute("SELECT instance, trial, solver, finished_at FROM runs").fetchall()
+            if len(stored_before) >= 3:
+                break
+        time.sleep(0.1)
+    coordinator.send_signal(signal.SIGKILL)
+    coordinator.wait()
+    assert 3 <= len(stored_before) < 12
+    finished = subprocess.run(command, cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+    assert finished.returncode == 0, finished.stderr
+    with sqlite3.connect(database) as db:
+        after = db.execute("SELECT instance, trial, solver, finished_at FROM runs").fetchall()
+    keys = [row[:3] for row in after]
+    assert len(keys) == len(set(keys)) == 2 * 3 * 2
+    assert set(stored_before) <= set(after)  # rows stored before the kill were not run again
+
+
+def test_dask_cluster_stores_the_same_routes_as_local(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    config = small_config([SolverEntry("auction", "auction"), SolverEntry("lrca", "lrca")])
+    run_grid(config, tmp_path / "local", LocalExecutor(2), workers=2)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        executor = DaskExecutor(cluster.scheduler_address)
+        try:
+            run_grid(config, tmp_path / "dask", executor, workers=2)
+        finally:
+            executor.close()
+    routes = {}
+    for where in ("local", "dask"):
+        with ResultsStore(tmp_path / where) as store:
+            routes[where] = {(r["instance"], r["trial"], r["solver"]): (r["status"], r["routes"]) for r in store.rows()}
+    assert routes["local"] == routes["dask"] and len(routes["local"]) == 8
+
+
+def test_an_incompatible_store_is_refused(tmp_path):
+    with ResultsStore(tmp_path) as store:
+        store.save_grid("bench-T8R2", {"map": "large", "time_limit_s": 120.0})
+        with pytest.raises(InputError, match="time_limit_s"):
+            store.save_grid("bench-T8R2", {"map": "large", "time_limit_s": 60.0})
+
+
+def test_scenario_files_load():
+    for name in ("bench", "smoke"):
+        config = load_config(name)
+        assert config.groups and config.solvers and config.budget_s < config.time_limit_s
+
+
+def test_bad_scenario_is_an_input_error(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("trials = [")
+    with pytest.raises(InputError, match="bad.toml"):
+        load_config(bad)
+    bad.write_text('[[groups]]\ninstances = ["banana"]\n[[solvers]]\nname = "auction"\n')
+    with pytest.raises(InputError, match="banana"):
+        load_config(bad)
