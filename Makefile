@@ -1,25 +1,32 @@
-# The two commands a new user runs: `make bench` and `make test`.
+# The two commands a new user runs: `make bench` and `make test`. Each target creates .venv and installs
+# the project from pyproject.toml when needed (again whenever pyproject.toml changes).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: bench test perf reproduce-table clean-venv
+.PHONY: bench test perf perf-baseline reproduce-table clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,cluster]'
 	touch $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/mrtpp bench T200R50
 
+# Unit tests (pytest's exit code 5, "no tests collected", fails like any other), then the solve-time
+# regression check against the committed baseline.
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+	$(BIN)/mrtpp perf --quick --out results/perf-quick.json --check results/perf-baseline.json
 
 perf: $(STAMP)
 	$(BIN)/mrtpp perf --out results/perf.json
+
+perf-baseline: $(STAMP)
+	$(BIN)/mrtpp perf --out results/perf-baseline.json
 
 reproduce-table: $(STAMP)
 	$(BIN)/mrtpp reproduce table1

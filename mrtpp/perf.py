@@ -63,11 +63,13 @@ class Metric:
     per: int = 1  # operations per sample: the metric is seconds per operation
 
     def to_dict(self) -> dict:
-        raw = float(np.median(self.samples_s)) / self.per
-        calibration = float(np.median(self.calibrations_s))
+        """Median raw time per operation and the median of the per-repetition calibrated ratios."""
+        samples = np.asarray(self.samples_s) / self.per
+        ratios = samples / np.asarray(self.calibrations_s)
         scale = {"s": 1.0, "ms": 1e3}[self.unit]
-        return {"raw": raw * scale, "unit": self.unit, "calibrated": raw / calibration,
-                "repetitions": len(self.samples_s), "spread_pct": _spread_pct(self.samples_s)}
+        return {"raw": float(np.median(samples)) * scale, "unit": self.unit, "calibrated": float(np.median(ratios)),
+                "repetitions": len(samples), "spread_pct": _spread_pct(samples),
+                "calibrated_spread_pct": _spread_pct(ratios)}
 
 
 def _spread_pct(samples: list[float]) -> float:
@@ -77,7 +79,8 @@ def _spread_pct(samples: list[float]) -> float:
 
 
 def measure(metric: Metric, work: Callable[[], object], repetitions: int) -> None:
-    """Time ``work`` ``repetitions`` times, each next to a calibration run (order alternating)."""
+    """Time ``work`` (``metric.per`` operations) ``repetitions`` times, each paired with a calibration run
+    taken right before or right after it (alternating), so both see the same state of the machine."""
     for rep in range(repetitions):
         if rep % 2 == 0:
             metric.calibrations_s.append(calibration_s())

@@ -18,6 +18,7 @@ import numpy as np
 
 PERF_SEED = 20251214
 N_PAIRS = 200
+SOLVES_PER_SAMPLE = 5
 
 
 @dataclass
@@ -74,7 +75,7 @@ def workloads() -> list[Workload]:
             return {f"{name}_length_sum_m": round(float(sum(p.length_m for p in paths if p is not None)), 6),
                     f"{name}_failures": sum(p is None for p in paths)}
 
-        return Workload(f"{name}_query_large", "ms", prepare, run, quality, 5, 15, per=N_PAIRS)
+        return Workload(f"{name}_query_large", "ms", prepare, run, quality, 9, 25, per=N_PAIRS)
 
     matrix_instance = draw_instance(pmap, "T200R20", PERF_SEED)
 
@@ -93,17 +94,23 @@ def workloads() -> list[Workload]:
         return state[spec]
 
     def solver_load(solver: str, spec: str) -> Workload:
-        def run():
+        def solve_once():
             return task_solver(solver)().solve(problem_for(spec), time_limit=600.0, seed=0)
 
+        def run():
+            for _ in range(SOLVES_PER_SAMPLE):
+                solution = solve_once()
+            return solution
+
         def quality():
-            evaluation = evaluate(problem_for(spec), Solution(run().routes))
+            evaluation = evaluate(problem_for(spec), Solution(solve_once().routes))
             return {f"{solver}_{spec}_largest_m": round(evaluation.max_distance_m, 6)}
 
-        return Workload(f"{solver}_{spec}", "ms", lambda: problem_for(spec), run, quality, 7, 21)
+        return Workload(f"{solver}_{spec}", "ms", lambda: problem_for(spec), run, quality, 15, 45,
+                        per=SOLVES_PER_SAMPLE)
 
     loads = [query_load("ovs", OVSPlanner), query_load("exact", VisibilityGraphPlanner),
-             Workload("ovs_matrix_T200R20", "s", matrix_prepare, matrix_run, lambda: {}, 1, 3, warm_up=False)]
+             Workload("ovs_matrix_T200R20", "s", matrix_prepare, matrix_run, lambda: {}, 3, 7, warm_up=False)]
     for spec in ("T200R20", "T500R50"):
         loads += [solver_load("auction", spec), solver_load("lrca", spec)]
     return loads

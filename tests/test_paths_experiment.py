@@ -1,0 +1,106 @@
+"""The Fig. 3 path experiment: configuration, summary CSV, restart, and the paper's timeout rule."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from mrtpp.bench.paths import SUMMARY_COLUMNS, load_paths_config, run_paths_experiment
+from mrtpp.errors import InputError
+from mrtpp.maps import load_map
+from mrtpp.planning.cases import load_path_cases
+
+SCENARIO = """
+name = "paths-test"
+tests = 4
+seed = 3
+time_limit_ms = {limit}
+penalty_m = 3499.99
+planners = ["ovs", "exact", "astar", "jps", "rrtstar"]
+
+[[maps]]
+env = "small"
+map = "small"
+robot_radius_m = 0.25
+[maps.settings]
+astar = {{ resolution_m = 0.25 }}
+jps = {{ resolution_m = 0.25 }}
+rrtstar = {{ step_m = 1.0 }}
+"""
+
+
+def _config(tmp_path, limit: float = 1499.99, **overrides):
+    path = tmp_path / "paths.toml"
+    path.write_text(SCENARIO.format(limit=limit))
+    return load_paths_config(path, **overrides)
+
+
+def test_experiment_writes_the_summary_and_restarts(tmp_path):
+    config = _config(tmp_path)
+    calls = []
+    table = run_paths_experiment(config, tmp_path / "results", tests=3,
+                                 progress=lambda label, done, total: calls.append((label, done, total)))
+    csv = pd.read_csv(tmp_path / "results" / "paths.csv")
+    assert list(csv.columns) == SUMMARY_COLUMNS
+    assert list(csv["planner"]) == ["ovs", "exact", "astar", "jps", "rrtstar"]
+    assert (csv["tests"] == 3).all() and (csv["env"] == "small").all()
+    assert (csv["collisions"] == 0).all()
+    exact = csv.set_index("planner").loc["exact"]
+    assert exact["failures"] == 0
+    assert abs(exact["over_optimum_pct_mean"]) < 1e-6
+    assert np.allclose(csv["length_m_mean"], table["length_m_mean"], rtol=1e-4)
+    assert (tmp_path / "results" / "paths.md").read_text().count("| astar |") == 1
+    assert (tmp_path / "results" / "paths.png").stat().st_size > 0
+    assert ("small/astar", 3, 3) in calls and ("small/astar", 0, 3) in calls
+
+    cases_file = tmp_path / "results" / "paths" / "small-cases.json"
+    cases = load_path_cases(cases_file, load_map("small"))
+    assert len(cases.starts) == 3 and cases.robot_radius_m == 0.25
+    raw = tmp_path / "results" / "paths" / "small-astar.csv"
+    stamp = raw.stat().st_mtime_ns
+    calls.clear()
+    run_paths_experiment(config, tmp_path / "results", tests=3,
+                         progress=lambda label, done, total: calls.append((label, done, total)))
+    assert raw.stat().st_mtime_ns == stamp
+    assert ("small/astar", 0, 3) not in calls and ("small/astar", 3, 3) in calls
+
+
+def test_tiny_time_limit_scores_every_query_as_a_failure(tmp_path):
+    config = _config(tmp_path, limit=1e-6)
+    table = run_paths_experiment(config, tmp_path / "results", tests=2)
+    assert (table["failures"] == 2).all()
+    assert np.allclose(table["length_m_mean"], 3499.99)
+    for name in ("astar", "rrtstar"):
+        raw = pd.read_csv(tmp_path / "results" / "paths" / f"small-{name}.csv")
+        assert set(raw["status"]) == {"timeout"}
+
+
+def test_map_override_loads_the_papers_map(tmp_path, shared_dir):
+    paper = shared_dir / "data" / "paper-small-map.json"
+    config = _config(tmp_path, map_overrides={"small": str(paper)})
+    table = run_paths_experiment(config, tmp_path / "results", tests=2)
+    assert (table["collisions"] == 0).all()
+    cases = json.loads((tmp_path / "results" / "paths" / "small-cases.json").read_text())
+    assert cases["map"] == str(paper)
+
+
+def test_builtin_scenario_covers_the_papers_three_maps():
+    config = load_paths_config("paths")
+    assert [m.env for m in config.maps] == ["small", "medium", "large"]
+    assert [m.settings["astar"]["resolution_m"] for m in config.maps] == [0.25, 0.5, 5.0]
+    assert config.tests == 1000 and config.time_limit_ms == 1499.99 and config.penalty_m == 3499.99
+
+
+def test_bad_scenarios_are_input_errors(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text('tests = 3\nfoo = 1\n[[maps]]\nenv = "a"\nmap = "small"\n')
+    with pytest.raises(InputError, match="unknown key 'foo'"):
+        load_paths_config(path)
+    path.write_text('planners = ["nope"]\n[[maps]]\nenv = "a"\nmap = "small"\n')
+    with pytest.raises(InputError, match="unknown path planner 'nope'"):
+        load_paths_config(path)
+    with pytest.raises(InputError, match="no such env"):
+        _config(tmp_path, map_overrides={"huge": "small"})
