@@ -328,15 +328,21 @@ def bench(
 
 @app.command()
 def reproduce(
-    what: str = typer.Argument(..., help="table1 (Table I) or another scenarios/*.toml grid such as smoke."),
+    what: str = typer.Argument(..., help="table1 (Table I), paths (Fig. 3), or another scenarios/*.toml grid."),
     trials: Optional[int] = typer.Option(None, "--trials", help="Override the scenario's trials."),
     time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Override the failure limit [s]."),
     budget_s: Optional[float] = typer.Option(None, "--budget", help="Override the anytime search budget [s]."),
     workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
+    tests: Optional[int] = typer.Option(None, "--tests", help="paths: start/goal pairs per map (default 1000)."),
+    maps: Optional[list[str]] = typer.Option(None, "--map", help="paths: ENV=MAP replaces a map, e.g. "
+                                             "large=../shared/data/paper-large-map.json (repeatable)."),
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder."),
 ) -> None:
-    """Reproduce a whole scenario grid (resumable: finished runs are never redone)."""
+    """Reproduce a whole experiment (resumable: finished runs are never redone)."""
+    if what == "paths":
+        _reproduce_paths(tests, maps or [], results_dir)
+        return
     from mrtpp.bench.config import load_config, with_overrides
     from mrtpp.bench.estimate import estimate_seconds
     from mrtpp.bench.store import ResultsStore
@@ -351,6 +357,33 @@ def reproduce(
                   f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
                   f" on {where}, plus cost-matrix building")
     _run_grid(config.name, config, results_dir, workers, scheduler)
+
+
+def _reproduce_paths(tests: Optional[int], maps: list[str], results_dir: Path) -> None:
+    """Fig. 3: every path planner on the same seeded pairs of each map; exit 1 if a path collided."""
+    from mrtpp.bench.paths import load_paths_config, paths_markdown, run_paths_experiment
+
+    overrides = {}
+    for item in maps:
+        env, sep, spec = item.partition("=")
+        if not sep or not env or not spec:
+            raise InputError(f"--map '{item}': expected ENV=MAP, e.g. large=path/to/map.json")
+        overrides[env] = spec
+    config = load_paths_config("paths", map_overrides=overrides)
+    with _progress() as bar:
+        tasks = {}
+
+        def progress(label, done, total):
+            if label not in tasks:
+                tasks[label] = bar.add_task(label, total=total)
+            bar.update(tasks[label], completed=done, total=total)
+
+        table = run_paths_experiment(config, results_dir, tests=tests, progress=progress)
+    out.print(paths_markdown(table))
+    out.print(f"wrote {results_dir / 'paths.csv'}, {results_dir / 'paths.md'}, {results_dir / 'paths.png'}")
+    if int(table["collisions"].sum()) > 0:
+        console.print("some returned paths collide (see the collisions column)")
+        raise typer.Exit(1)
 
 
 @app.command()
