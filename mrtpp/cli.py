@@ -193,6 +193,7 @@ def plan(
     solver: str = typer.Option("auction", "--solver", help="Task solver name."),
     compat: Optional[str] = typer.Option(None, "--compat", help="'reference' = the released code's behaviour."),
     time_limit_s: float = typer.Option(600.0, "--time-limit", help="Time limit [s]."),
+    budget_s: Optional[float] = typer.Option(None, "--budget", help="Search budget of an anytime solver [s]."),
     seed: int = typer.Option(0, "--seed", help="Seed passed to the solver."),
     out_file: Optional[Path] = typer.Option(None, "--out", help="mrtpp-solution/1 file to write."),
 ) -> None:
@@ -209,9 +210,22 @@ def plan(
         if "compat" not in inspect.signature(cls).parameters:
             raise InputError(f"solver '{solver}' has no --compat mode")
         settings["compat"] = compat
+    if budget_s is not None:
+        if not getattr(cls, "anytime", False):
+            raise InputError(f"solver '{solver}' is not an anytime search; --budget applies to the min-max profiles")
+        if not 0 < budget_s < time_limit_s:
+            raise InputError(f"--budget {budget_s:g}: must be positive and below --time-limit {time_limit_s:g}")
+        settings["budget_s"] = budget_s
     instance = cls(**settings)
+    warm_up = getattr(instance, "warm_up", None)
+    if warm_up is not None:
+        warm_up()
     begin = time.perf_counter()
-    solution = instance.solve(problem, time_limit=time_limit_s, seed=seed)
+    try:
+        solution = instance.solve(problem, time_limit=time_limit_s, seed=seed)
+    except Exception as err:  # noqa: BLE001 - a solver failure is reported in one line, not a traceback
+        console.print(f"mrtpp: solver '{solver}' failed on {problem.name}: {type(err).__name__}: {err}")
+        raise typer.Exit(1)
     solve_time_s = time.perf_counter() - begin
     document = solution_document(problem, solution, solver=solver, solve_time_s=solve_time_s)
     evaluation = evaluate(problem, solution)

@@ -24,6 +24,12 @@ PATH_PLANNERS: dict[str, str] = {
 TASK_SOLVERS: dict[str, str] = {
     "auction": "mrtpp.auction:AuctionSolver",
     "lrca": "baselines.tasks.lrca:LRCASolver",
+    "cbba": "baselines.tasks.cbba:CBBASolver",
+    "ortools": "baselines.tasks.ortools_routing:ORToolsSolver",
+    "ortools-minmax": "baselines.tasks.ortools_routing:ORToolsMinMaxSolver",
+    "lkh3": "baselines.tasks.lkh3:LKH3Solver",
+    "lkh3-minmax": "baselines.tasks.lkh3:LKH3MinMaxSolver",
+    "milp-lkh3": "baselines.tasks.milp_lkh3:MILPLKH3Solver",
 }
 
 

@@ -14,6 +14,8 @@ class TaskSolver(Protocol):
     changes the output. ``solve`` returns routes only; distances and feasibility are always recomputed
     by :func:`mrtpp.problem.evaluate`. ``time_limit`` is in seconds; ``seed`` fixes any randomness.
     A solver may also offer ``warm_up()`` (compile its kernels), which the runner calls before timing.
+    An anytime search sets the class attribute ``anytime = True`` and takes a ``budget_s`` setting: the
+    benchmark grid then passes its search budget, always below the failure limit ``time_limit``.
     """
 
     name: str

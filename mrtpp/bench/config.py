@@ -8,7 +8,6 @@ the anytime search budget of the min-max baselines, the solvers and the instance
 from __future__ import annotations
 
 import hashlib
-import inspect
 import json
 import tomllib
 from dataclasses import asdict, dataclass, field, replace
@@ -61,7 +60,7 @@ class BenchConfig:
     def solver_settings(self, entry: SolverEntry) -> dict:
         """Constructor settings of ``entry``, plus the search budget for solvers that take one."""
         settings = dict(entry.settings)
-        if "budget_s" in inspect.signature(registry.task_solver(entry.name)).parameters:
+        if getattr(registry.task_solver(entry.name), "anytime", False):
             settings.setdefault("budget_s", self.budget_s)
         return settings
 

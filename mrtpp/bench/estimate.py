@@ -7,8 +7,6 @@ paper's methods (a conservative guide: our implementations are faster), or else 
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 
 from mrtpp import registry
@@ -40,7 +38,7 @@ def estimate_seconds(config: BenchConfig, rows: list[dict]) -> tuple[float, floa
     pending = 0
     for entry in config.solvers:
         config_hash = config.config_hash(entry)
-        budgeted = "budget_s" in inspect.signature(registry.task_solver(entry.name)).parameters
+        budgeted = getattr(registry.task_solver(entry.name), "anytime", False)
         for group in config.groups:
             for spec in group.instances:
                 for trial in range(config.trials):

@@ -1,0 +1,276 @@
+"""MILP + LKH-3 baseline of Table I (Section V): a bottleneck assignment, then one TSP per robot.
+
+Stage 1 assigns every task to a robot so that the longest depot-to-task leg is as short as possible
+(reference-behaviour section 5), here with a capacity row per robot (the released code had none):
+
+    minimise z  subject to  sum_i x[i, j] = 1           for every task j
+                            sum_i C_rt[i, j] x[i, j] <= z for every task j
+                            sum_j x[i, j] <= max_tasks[i] for every robot i,   x binary.
+
+The per-task bottleneck row is the sum over robots of the released ``C_rt[i, j] x[i, j] <= z`` rows;
+with one robot per task it says the same, in ``T`` rows instead of ``R T`` and with a tighter LP.
+Backends: ``gurobi`` (gurobipy, optional extra; its size-limited licence refuses models above 2000
+variables or constraints), ``highs`` (HiGHS through ``scipy.optimize.milp``), ``auto`` (gurobipy when it
+imports and its licence admits the model, else HiGHS). The ``threshold`` formulation finds the same
+optimum ``z`` exactly without a MILP: the smallest distinct ``C_rt`` value at which a capacity-respecting
+assignment using only legs within it exists (bisection over the sorted values, each step one bipartite
+matching of tasks to robot slots); among those assignments it takes the one of least total ``C_rt``.
+
+Stage 2 orders each robot's tasks with LKH-3: an ATSP over its depot and tasks in integer metres
+(``RUNS = 1``), all robots in one child process. Routes of at most two tasks are ordered exactly by
+enumeration (LKH-3 refuses fewer than 3 nodes, and two tasks have only two orders).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import itertools
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import scipy
+import scipy.sparse as sp
+from scipy.optimize import Bounds, LinearConstraint, linear_sum_assignment, milp
+from scipy.sparse.csgraph import maximum_bipartite_matching
+
+from baselines.tasks import lkh_runner
+from baselines.tasks.limits import Deadline
+from mrtpp.problem import Problem, Solution
+
+
+@dataclass(frozen=True)
+class MILPLKH3Settings:
+    """Every option of the MILP + LKH-3 adapter.
+
+    Attributes
+    ----------
+    formulation : ``"milp"`` (the model above) or ``"threshold"`` (the exact bisection).
+    backend : MILP solver, ``"auto"``, ``"gurobi"`` or ``"highs"``.
+    mip_rel_gap : relative MIP gap at which the MILP stops (0: proven optimum).
+    tsp_runs : LKH-3 ``RUNS`` of each robot's TSP.
+    """
+
+    formulation: str = "milp"
+    backend: str = "auto"
+    mip_rel_gap: float = 0.0
+    tsp_runs: int = 1
+
+
+@dataclass(frozen=True)
+class Assignment:
+    """Stage-1 result: ``robot_of_task[j]`` (``-1`` when no assignment was found) and how it was found."""
+
+    robot_of_task: np.ndarray
+    backend: str
+    status: str
+    mip_gap: float | None
+
+
+@dataclass(frozen=True)
+class _Model:
+    cost: np.ndarray
+    matrix: sp.csr_array
+    row_lb: np.ndarray
+    row_ub: np.ndarray
+    integrality: np.ndarray
+    upper: np.ndarray
+
+
+def _bottleneck_model(problem: Problem) -> _Model:
+    """The MILP above over ``x[i, j]`` (flattened ``i * T + j``) and ``z`` (last)."""
+    R, T = problem.n_robots, problem.n_tasks
+    n = R * T
+    robot = np.repeat(np.arange(R), T)
+    task = np.tile(np.arange(T), R)
+    assign = sp.coo_array((np.ones(n), (task, robot * T + task)), shape=(T, n + 1))
+    bottleneck = sp.coo_array((np.r_[problem.C_rt.ravel(), -np.ones(T)],
+                               (np.r_[task, np.arange(T)], np.r_[robot * T + task, np.full(T, n)])), shape=(T, n + 1))
+    capacity = sp.coo_array((np.ones(n), (robot, robot * T + task)), shape=(R, n + 1))
+    matrix = sp.vstack([assign, bottleneck, capacity]).tocsr()
+    row_lb = np.r_[np.ones(T), np.full(T, -np.inf), np.full(R, -np.inf)]
+    row_ub = np.r_[np.ones(T), np.zeros(T), problem.max_tasks.astype(np.float64)]
+    cost = np.zeros(n + 1)
+    cost[n] = 1.0
+    integrality = np.r_[np.ones(n), 0.0]
+    upper = np.r_[np.ones(n), problem.C_rt.max()]
+    return _Model(cost, matrix, row_lb, row_ub, integrality, upper)
+
+
+def _decode(problem: Problem, x: np.ndarray | None) -> np.ndarray:
+    if x is None:
+        return np.full(problem.n_tasks, -1, dtype=np.int64)
+    return np.argmax(x[:-1].reshape(problem.n_robots, problem.n_tasks), axis=0).astype(np.int64)
+
+
+def _solve_highs(problem: Problem, model: _Model, time_limit_s: float, mip_rel_gap: float) -> Assignment:
+    result = milp(model.cost, integrality=model.integrality, bounds=Bounds(np.zeros_like(model.upper), model.upper),
+                  constraints=LinearConstraint(model.matrix, model.row_lb, model.row_ub),
+                  options={"time_limit": max(time_limit_s, 0.01), "mip_rel_gap": mip_rel_gap, "disp": False})
+    status = {0: "optimal", 1: "time limit", 2: "infeasible"}.get(result.status, result.message)
+    gap = getattr(result, "mip_gap", None)
+    return Assignment(_decode(problem, result.x), f"HiGHS via scipy {scipy.__version__}", status,
+                      None if gap is None else float(gap))
+
+
+def _solve_gurobi(problem: Problem, model: _Model, time_limit_s: float, mip_rel_gap: float, seed: int) -> Assignment:
+    import gurobipy as gp
+    from gurobipy import GRB
+
+    finite_lb = np.isfinite(model.row_lb)
+    equal = finite_lb & (model.row_lb == model.row_ub)
+    with gp.Env(empty=True) as env:
+        env.setParam("OutputFlag", 0)
+        env.start()
+        with gp.Model(env=env) as m:
+            vtype = np.where(model.integrality > 0, GRB.BINARY, GRB.CONTINUOUS)
+            x = m.addMVar(len(model.cost), lb=0.0, ub=model.upper, vtype=vtype)
+            m.setObjective(model.cost @ x, GRB.MINIMIZE)
+            m.addMConstr(model.matrix[np.flatnonzero(equal)], x, "=", model.row_ub[equal])
+            m.addMConstr(model.matrix[np.flatnonzero(~equal)], x, "<", model.row_ub[~equal])
+            m.Params.TimeLimit = max(time_limit_s, 0.01)
+            m.Params.MIPGap = mip_rel_gap
+            m.Params.Seed = seed
+            m.optimize()
+            status = {GRB.OPTIMAL: "optimal", GRB.TIME_LIMIT: "time limit", GRB.INFEASIBLE: "infeasible"}.get(
+                m.Status, f"status {m.Status}")
+            solution = np.asarray(x.X) if m.SolCount > 0 else None
+            gap = float(m.MIPGap) if m.SolCount > 0 else None
+    return Assignment(_decode(problem, solution), f"gurobipy {importlib.metadata.version('gurobipy')}", status, gap)
+
+
+def bottleneck_milp(problem: Problem, *, backend: str, time_limit_s: float, mip_rel_gap: float = 0.0,
+                    seed: int = 0) -> tuple[Assignment, str | None]:
+    """Solve the stage-1 MILP with the chosen backend.
+
+    Returns the assignment and, for ``auto``, why gurobipy was passed over (``None`` if it ran).
+
+    Raises
+    ------
+    ValueError : unknown backend.
+    gurobipy.GurobiError : with ``backend="gurobi"``, whatever gurobipy raises (a licence too small, ...).
+    """
+    model = _bottleneck_model(problem)
+    if backend == "highs":
+        return _solve_highs(problem, model, time_limit_s, mip_rel_gap), None
+    if backend not in ("auto", "gurobi"):
+        raise ValueError(f"unknown MILP backend {backend!r} (expected auto, gurobi or highs)")
+    if backend == "gurobi":
+        return _solve_gurobi(problem, model, time_limit_s, mip_rel_gap, seed), None
+    try:
+        import gurobipy
+    except ImportError:
+        return _solve_highs(problem, model, time_limit_s, mip_rel_gap), "gurobipy is not installed"
+    try:
+        return _solve_gurobi(problem, model, time_limit_s, mip_rel_gap, seed), None
+    except gurobipy.GurobiError as error:
+        return _solve_highs(problem, model, time_limit_s, mip_rel_gap), f"gurobipy refused: {error}"
+
+
+def bottleneck_threshold(problem: Problem) -> Assignment:
+    """Exact stage 1 without a MILP: bisection on the sorted ``C_rt`` values with a matching test.
+
+    Complexity: ``O(log(R T))`` bipartite matchings on ``T x sum(max_tasks)`` graphs, then one
+    rectangular assignment problem of the same size.
+    """
+    R, T = problem.n_robots, problem.n_tasks
+    capacity = np.minimum(problem.max_tasks, T)
+    slot_robot = np.repeat(np.arange(R), capacity)
+    legs = problem.C_rt[slot_robot].T
+    values = np.unique(problem.C_rt)
+
+    def assignable(threshold: float) -> bool:
+        matched = maximum_bipartite_matching(sp.csr_array(legs <= threshold), perm_type="column")
+        return bool((matched >= 0).all())
+
+    low = int(np.searchsorted(values, problem.C_rt.min(axis=0).max()))
+    high = len(values) - 1
+    while low < high:
+        middle = (low + high) // 2
+        if assignable(values[middle]):
+            high = middle
+        else:
+            low = middle + 1
+    rows, cols = linear_sum_assignment(np.where(legs <= values[low], legs, np.inf))
+    robot_of_task = np.empty(T, dtype=np.int64)
+    robot_of_task[rows] = slot_robot[cols]
+    return Assignment(robot_of_task, "bisection + bipartite matching (scipy)", "optimal", 0.0)
+
+
+def _tsp_weights(problem: Problem, robot: int, tasks: list[int]) -> np.ndarray:
+    """Integer-metre ATSP matrix over the robot's depot (node 0) and its tasks (nodes 1..k)."""
+    k = len(tasks)
+    weights = np.zeros((k + 1, k + 1), dtype=np.int64)
+    weights[0, 1:] = np.rint(problem.C_rt[robot, tasks])
+    weights[1:, 0] = np.rint(problem.C_tr[tasks, robot])
+    weights[1:, 1:] = np.rint(problem.C_t[np.ix_(tasks, tasks)])
+    np.fill_diagonal(weights, 0)
+    return weights
+
+
+def _enumerate_order(problem: Problem, robot: int, tasks: list[int]) -> list[int]:
+    def length(order: tuple[int, ...]) -> float:
+        legs = problem.C_rt[robot, order[0]] + problem.C_tr[order[-1], robot]
+        return float(legs + sum(problem.C_t[a, b] for a, b in zip(order[:-1], order[1:])))
+
+    return list(min(itertools.permutations(tasks), key=length))
+
+
+def order_routes(problem: Problem, robot_of_task: np.ndarray, *, seed: int, runs: int,
+                 timeout_s: float) -> list[list[int]]:
+    """Stage 2: one LKH-3 ATSP per robot with three or more tasks, enumeration below that."""
+    members = [[int(j) for j in np.flatnonzero(robot_of_task == i)] for i in range(problem.n_robots)]
+    routes = [(_enumerate_order(problem, i, tasks) if 0 < len(tasks) <= 2 else []) for i, tasks in enumerate(members)]
+    big = [i for i, tasks in enumerate(members) if len(tasks) > 2]
+    jobs = [lkh_runner.LKHJob(f"{problem.name}-robot{i}",
+                              lkh_runner.tsplib_problem(f"robot{i}", "ATSP", _tsp_weights(problem, i, members[i])),
+                              {"RUNS": runs, "SEED": seed + 1, "TRACE_LEVEL": 0})
+            for i in big]
+    for i, tour in zip(big, lkh_runner.solve(jobs, timeout_s=timeout_s)):
+        at = tour.index(1)
+        rotated = tour[at:] + tour[:at]
+        routes[i] = [members[i][node - 2] for node in rotated[1:]]
+    return routes
+
+
+class MILPLKH3Solver:
+    """``milp-lkh3``: bottleneck assignment (MILP or exact threshold search), then LKH-3 per robot."""
+
+    name = "milp-lkh3"
+
+    def __init__(self, **settings) -> None:
+        self.settings = replace(MILPLKH3Settings(), **settings)
+        if self.settings.formulation not in ("milp", "threshold"):
+            raise ValueError(f"unknown formulation {self.settings.formulation!r} (expected milp or threshold)")
+        self.params = asdict(self.settings)
+
+    def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
+        """Assign, then order; the MILP may use the usable share of ``time_limit``, LKH-3 the rest.
+
+        Parameters
+        ----------
+        problem : the instance.
+        time_limit : failure limit in seconds.
+        seed : Gurobi ``Seed``; LKH-3 ``SEED`` is ``seed + 1``.
+
+        Raises
+        ------
+        lkh_runner.LKHError : an LKH-3 run failed or crashed.
+        """
+        s = self.settings
+        deadline = Deadline.begin(time_limit)
+        skipped = None
+        if s.formulation == "threshold":
+            assignment = bottleneck_threshold(problem)
+        else:
+            assignment, skipped = bottleneck_milp(problem, backend=s.backend, time_limit_s=deadline.remaining_s(),
+                                                  mip_rel_gap=s.mip_rel_gap, seed=seed)
+        assignment_s = deadline.elapsed_s()
+        if (assignment.robot_of_task < 0).any():
+            routes: list[list[int]] = [[] for _ in range(problem.n_robots)]
+        else:
+            routes = order_routes(problem, assignment.robot_of_task, seed=seed, runs=s.tsp_runs,
+                                  timeout_s=deadline.kill_in_s())
+        info = {**self.params, "milp_backend": assignment.backend, "status": assignment.status,
+                "mip_gap": assignment.mip_gap, "gurobi_skipped": skipped, "assignment_s": assignment_s,
+                "lkh": lkh_runner.lkh_backend(), "seed": seed}
+        return Solution(routes, info)
