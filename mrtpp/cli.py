@@ -23,7 +23,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 maps_app = typer.Typer(no_args_is_help=True, help="Built-in maps: list, draw, generate.")
 app.add_typer(maps_app, name="maps")
 console = Console(stderr=True)
-out = Console(soft_wrap=True)
+out = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160)
 
 
 def main() -> None:
@@ -297,10 +297,10 @@ def _run_grid(name: str, config, results_dir: Path, workers: Optional[int], sche
 
     table = summarise(grid_rows(config, rows), [e.label for e in config.solvers])
     view = Table(title=f"{name}: largest route and solve time (mean ± std over trials)")
-    for column in ("instance", "solver", "n", "time [ms]", "largest [km]", "LB [km]", "gap %", "fail", "infeas"):
-        view.add_column(column, justify="right")
+    for column in ("instance", "solver", "n", "time [s]", "largest [km]", "LB [km]", "gap %", "fail", "infeas"):
+        view.add_column(column, justify="right", no_wrap=True)
     for r in table.itertuples():
-        view.add_row(r.instance, r.solver, str(r.trials), f"{1000 * r.time_s_mean:.4g} ± {1000 * r.time_s_std:.2g}",
+        view.add_row(r.instance, r.solver, str(r.trials), f"{r.time_s_mean:.3g} ± {r.time_s_std:.2g}",
                      f"{r.dist_km_mean:.2f} ± {r.dist_km_std:.2f}", f"{r.lb_km_mean:.2f}", f"{r.gap_pct_mean:.2f}",
                      str(r.timeouts + r.crashes), str(r.infeasible))
     out.print(view)
