@@ -61,7 +61,7 @@ def maps_show(
     map_spec: str = typer.Argument(..., metavar="MAP", help="Built-in name or path to a map file."),
     out_png: Path = typer.Option(Path("map.png"), "--out", help="PNG file to write."),
     robot_radius_m: Optional[float] = typer.Option(
-        None, "--robot-radius", help="Robot radius for the collision polygons [m] (default: the map's own)."),
+        None, "--robot-radius", help="Robot radius for the collision polygons (m) (default: the map's own)."),
 ) -> None:
     """Draw a map: obstacles, collision polygons, task and depot areas."""
     import matplotlib
@@ -103,7 +103,7 @@ def matrix(
     planner: str = typer.Option("ovs", "--planner", help="Path planner (ovs, exact, ...)."),
     out_file: Path = typer.Option(..., "--out", help="Output .npz with points and matrices."),
     workers: Optional[int] = typer.Option(None, "--workers", help="Worker processes (default: all cores)."),
-    robot_radius_m: float = typer.Option(2.5, "--robot-radius", help="Robot radius [m]."),
+    robot_radius_m: float = typer.Option(2.5, "--robot-radius", help="Robot radius (m)."),
     cache: bool = typer.Option(True, "--cache/--no-cache", help="Use results/cache/."),
 ) -> None:
     """Draw an instance and build its robot-task, task-task and task-robot cost matrices."""
@@ -192,8 +192,8 @@ def plan(
     problem_file: Path = typer.Option(..., "--problem", help="mrtpp-problem/1 file with cost matrices."),
     solver: str = typer.Option("auction", "--solver", help="Task solver name."),
     compat: Optional[str] = typer.Option(None, "--compat", help="'reference' = the released code's behaviour."),
-    time_limit_s: float = typer.Option(600.0, "--time-limit", help="Time limit [s]."),
-    budget_s: Optional[float] = typer.Option(None, "--budget", help="Search budget of an anytime solver [s]."),
+    time_limit_s: float = typer.Option(600.0, "--time-limit", help="Time limit (s)."),
+    budget_s: Optional[float] = typer.Option(None, "--budget", help="Search budget of an anytime solver (s)."),
     seed: int = typer.Option(0, "--seed", help="Seed passed to the solver."),
     out_file: Optional[Path] = typer.Option(None, "--out", help="mrtpp-solution/1 file to write."),
 ) -> None:
@@ -297,7 +297,7 @@ def _run_grid(name: str, config, results_dir: Path, workers: Optional[int], sche
 
     table = summarise(grid_rows(config, rows), [e.label for e in config.solvers])
     view = Table(title=f"{name}: largest route and solve time (mean ± std over trials)")
-    for column in ("instance", "solver", "n", "time [s]", "largest [km]", "LB [km]", "gap %", "fail", "infeas"):
+    for column in ("instance", "solver", "n", "time (s)", "largest (km)", "LB (km)", "gap %", "fail", "infeas"):
         view.add_column(column, justify="right", no_wrap=True)
     for r in table.itertuples():
         view.add_row(r.instance, r.solver, str(r.trials), f"{r.time_s_mean:.3g} ± {r.time_s_std:.2g}",
@@ -320,8 +320,8 @@ def bench(
     solvers: Optional[str] = typer.Option(None, "--solvers", help="Comma-separated solver names, or 'all'."),
     map_spec: Optional[str] = typer.Option(None, "--map", help="Built-in map name or map file."),
     planner: Optional[str] = typer.Option(None, "--planner", help="Planner for the cost matrices."),
-    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Failure limit per solve [s]."),
-    budget_s: Optional[float] = typer.Option(None, "--budget", help="Search budget of the anytime baselines [s]."),
+    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Failure limit per solve (s)."),
+    budget_s: Optional[float] = typer.Option(None, "--budget", help="Search budget of the anytime baselines (s)."),
     workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (store, tables, plots)."),
@@ -344,8 +344,8 @@ def bench(
 def reproduce(
     what: str = typer.Argument(..., help="table1 (Table I), paths (Fig. 3), or another scenarios/*.toml grid."),
     trials: Optional[int] = typer.Option(None, "--trials", help="Override the scenario's trials."),
-    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Override the failure limit [s]."),
-    budget_s: Optional[float] = typer.Option(None, "--budget", help="Override the anytime search budget [s]."),
+    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Override the failure limit (s)."),
+    budget_s: Optional[float] = typer.Option(None, "--budget", help="Override the anytime search budget (s)."),
     workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
     tests: Optional[int] = typer.Option(None, "--tests", help="paths: start/goal pairs per map (default 1000)."),

@@ -719,6 +719,7 @@ _SMALL_DOOR_M = (2, 3)
 _SMALL_DOOR_MARGIN_M = 2
 _SMALL_STOP_PROBABILITY = 0.3
 _SMALL_FURNITURE_CLEARANCE_M = 2
+_SMALL_BOUNDARY_GAP_M = 2
 
 
 def _box_gap(a: tuple, b: tuple) -> float:
@@ -732,8 +733,12 @@ def _generate_small(rng: np.random.Generator, seed: int):
     """Rooms by recursive splitting with 1 m walls, one doorway per wall, then furniture in the rooms.
 
     Every split wall has a doorway (2 or 3 m) at least 2 m from its ends and no later wall ends within
-    1 m of a doorway, so every room stays reachable. Pieces of furniture (1 to 3 m) stand at least
-    2 m from the walls and from each other.
+    1 m of a doorway, so every room stays reachable. Walls stop 2 m short of the bounds: OVS only has
+    waypoints inside the bounds and does not know that the boundary blocks, so a wall touching it
+    makes a pocket the greedy vertex search walks into and cannot leave (44 of 1,000 Fig. 3 queries
+    failed on the map with walls up to the bounds, none on this one). Touching walls form one polygon
+    (a wall system). Pieces of furniture (1 to 3 m) stand at least 2 m from the walls, the bounds and
+    each other.
     """
     walls: list[tuple[int, int, int, int]] = []
     doors: list[tuple[int, int, int, int]] = []
@@ -789,6 +794,9 @@ def _generate_small(rng: np.random.Generator, seed: int):
             item = (fx, fy, fx + w, fy + h)
             if all(_box_gap(item, other) >= clearance for other in furniture):
                 furniture.append(item)
+    gap = _SMALL_BOUNDARY_GAP_M
+    walls = [(x0 + gap * (x0 == xmin), y0 + gap * (y0 == ymin),
+              x1 - gap * (x1 == xmax), y1 - gap * (y1 == ymax)) for x0, y0, x1, y1 in walls]
     solid = shapely.union_all([box(*w) for w in walls]).difference(
         shapely.union_all([box(*d) for d in doors]))
     pieces = list(getattr(solid, "geoms", [solid])) + [box(*f) for f in furniture]
