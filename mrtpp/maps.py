@@ -28,7 +28,7 @@ from mrtpp.geometry import offset_polygon
 FORMAT = "mrtpp-map/1"
 MAPS_DIR = Path(__file__).resolve().parents[1] / "scenarios" / "maps"
 
-BUILTIN_SEEDS: dict[str, int] = {"large": 7, "medium": 4, "small": 2}
+BUILTIN_SEEDS: dict[str, int] = {"large": 7, "medium": 2, "small": 2}
 """Generator seed of each built-in map: ``generate_map(name, BUILTIN_SEEDS[name])`` rebuilds its file."""
 
 ROBOT_RADIUS_M: dict[str, float] = {"large": 2.5, "medium": 0.5, "small": 0.25}
@@ -422,19 +422,25 @@ _PLACE_TRIES = 4000
 def generate_map(kind: str, seed: int | None = None) -> PolygonMap:
     """Generate a map of one of the built-in kinds with the project's seeded generator.
 
-    ``generate_map(name)`` (the seed from :data:`BUILTIN_SEEDS`: large 7, medium 4, small 2) reproduces
+    ``generate_map(name)`` (the seed from :data:`BUILTIN_SEEDS`: large 7, medium 2, small 2) reproduces
     the built-in map files exactly.
 
     - ``large``: bounds 6150 x 4050 m, task area 6000 x 4000 m, depot strip at x = 6050..6100 m (the
       layout of the paper's Table-I map, Section V-B); 50 axis-aligned obstacles, 9 of them concave
       (L, T or U), covering 17% of the task area, at least 100 m apart and 40 m inside the task area.
-    - ``medium``: 256 x 256 m, 40% covered by ten winding, branching, strongly concave obstacles with
-      45 and 90 degree turns and cut corners (like the paper's Fig. 3 medium map), at least 8 m apart,
-      vertices on a 0.5 m grid; the free space stays one piece with every obstacle inflated by 2 m
-      (the map's robot of 0.5 m needs 0.7 m).
+    - ``medium``: 256 x 256 m, 40% covered by ten or more winding, branching, strongly concave
+      obstacles with 45 and 90 degree turns and cut corners (like the paper's Fig. 3 medium map), at
+      least 8 m apart and 4 m inside the bounds, vertices on a 0.5 m grid; the free space stays one
+      piece with every obstacle inflated by 2 m (the map's robot of 0.5 m needs 0.7 m).
     - ``small``: 32 x 32 m indoor floor (like the paper's small map): 1 m walls on a 1 m grid splitting
-      the floor into rooms, each wall with a 2 or 3 m doorway, plus a few free-standing pieces of
-      furniture; about 15% covered, every room reachable.
+      the floor into rooms, each wall with a 2 or 3 m doorway and stopping 2 m short of the bounds,
+      joined walls as one polygon, plus a few free-standing pieces of furniture; 5 to 15% covered,
+      every room reachable.
+
+    Unlike the paper's medium and small maps, no obstacle of these two touches the bounds. OVS
+    (Section IV-A) has waypoints only inside the bounds and does not know that the boundary blocks,
+    so an obstacle touching it forms a pocket the greedy vertex search walks into and cannot leave:
+    with obstacles reaching the bounds, about 4% of the Fig. 3 queries failed on either map.
 
     Parameters
     ----------
@@ -525,6 +531,7 @@ _MEDIUM_CHECK_OFFSET_M = 2.0
 _MEDIUM_SLOT_LOSS_M2 = 2.0
 _MEDIUM_BRANCH_PROBABILITY = 0.25
 _MEDIUM_GIVE_UP = 8
+_MEDIUM_BOUNDARY_GAP_M = 4.0
 _TURNS = np.array([-2, -1, 0, 1, 2])
 _TURN_WEIGHTS = np.array([0.2, 0.25, 0.1, 0.25, 0.2])
 _DIRECTIONS = np.array([[math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)] for k in range(8)])
@@ -670,9 +677,14 @@ def _generate_medium(rng: np.random.Generator, seed: int):
     final gap plus twice the largest thickening to the others. All obstacles are then offset alike (cut
     corners, so gaps shrink by at most twice the offset) by the distance that gives the target
     coverage, snapped to the 0.5 m grid and checked once more with the final gap.
+    Everything is laid out in a frame 4 m inside the bounds, so no obstacle touches them (see
+    :func:`generate_map`).
     """
-    frame = box(*_MEDIUM_BOUNDS)
-    target = _MEDIUM_COVERAGE * frame.area
+    xmin, ymin, xmax, ymax = _MEDIUM_BOUNDS
+    gap = _MEDIUM_BOUNDARY_GAP_M
+    frame = box(xmin + gap, ymin + gap, xmax - gap, ymax - gap)
+    bounds_area = (xmax - xmin) * (ymax - ymin)
+    target = _MEDIUM_COVERAGE * bounds_area
     layout = _Layout(frame, _MEDIUM_GAP_M + 2.0 * (_MEDIUM_THICKEN_M + _MEDIUM_GRID_M),
                      _MEDIUM_CHECK_OFFSET_M + _MEDIUM_THICKEN_M, slots=True)
 
@@ -683,7 +695,7 @@ def _generate_medium(rng: np.random.Generator, seed: int):
     skeletons: list[_Skeleton] = []
     failures: list[int] = []
     for _ in range(_PLACE_TRIES):
-        if layout.shapes and coverage(_MEDIUM_THICKEN_M) >= target + 0.02 * frame.area:
+        if layout.shapes and coverage(_MEDIUM_THICKEN_M) >= target + 0.02 * bounds_area:
             break
         active = [i for i, f in enumerate(failures) if f < _MEDIUM_GIVE_UP]
         if len(skeletons) < _MEDIUM_SEEDS or not active:
@@ -733,12 +745,10 @@ def _generate_small(rng: np.random.Generator, seed: int):
     """Rooms by recursive splitting with 1 m walls, one doorway per wall, then furniture in the rooms.
 
     Every split wall has a doorway (2 or 3 m) at least 2 m from its ends and no later wall ends within
-    1 m of a doorway, so every room stays reachable. Walls stop 2 m short of the bounds: OVS only has
-    waypoints inside the bounds and does not know that the boundary blocks, so a wall touching it
-    makes a pocket the greedy vertex search walks into and cannot leave (44 of 1,000 Fig. 3 queries
-    failed on the map with walls up to the bounds, none on this one). Touching walls form one polygon
-    (a wall system). Pieces of furniture (1 to 3 m) stand at least 2 m from the walls, the bounds and
-    each other.
+    1 m of a doorway, so every room stays reachable. Walls then stop 2 m short of the bounds (see
+    :func:`generate_map`; a doorway 2 m from such an end joins that gap), and touching walls are one
+    polygon, a wall system. Pieces of furniture (1 to 3 m) stand at least 2 m from the walls, the
+    bounds and each other.
     """
     walls: list[tuple[int, int, int, int]] = []
     doors: list[tuple[int, int, int, int]] = []

@@ -12,6 +12,8 @@ import shapely
 from scipy import ndimage
 from shapely.geometry import Polygon
 
+from mrtpp import registry
+from mrtpp.bench.paths import draw_pairs
 from mrtpp.errors import InputError
 from mrtpp.geometry import convex_vertices
 from mrtpp.maps import (
@@ -62,6 +64,11 @@ def min_gap_m(pmap: PolygonMap) -> float:
     polys = np.array(polygons(pmap))
     d = shapely.distance(polys[:, None], polys[None, :])
     return float(d[~np.eye(len(polys), dtype=bool)].min())
+
+
+def boundary_clearance_m(pmap: PolygonMap) -> float:
+    """Smallest distance from an obstacle to the edge of the bounds."""
+    return float(shapely.distance(np.array(polygons(pmap)), shapely.box(*pmap.bounds).exterior).min())
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -223,6 +230,8 @@ def test_generated_maps_pass_validation(tmp_path):
         assert load_map(tmp_path / f"{name}.json") == pmap
         radius_m = ROBOT_RADIUS_M[name]
         assert free_space_pieces(pmap, collision_offset_m(radius_m)) == 1
+    assert boundary_clearance_m(generate_map("medium", 11)) >= 4.0
+    assert boundary_clearance_m(generate_map("small", 11)) >= 2.0
 
 
 def check_large(pmap: PolygonMap) -> None:
@@ -253,6 +262,7 @@ def test_large_spec_holds_for_other_seeds():
 def test_builtin_medium_meets_its_spec(builtin):
     pmap = builtin["medium"]
     assert pmap.bounds == (0.0, 0.0, 256.0, 256.0) and pmap.depot_area is None
+    assert len(pmap.obstacles) == 10, "as many as on the paper's medium map"
     assert 0.38 <= covered_fraction(pmap) <= 0.42
     polys = polygons(pmap)
     solidity = np.array([p.area / p.convex_hull.area for p in polys])
@@ -263,6 +273,7 @@ def test_builtin_medium_meets_its_spec(builtin):
     vertices = np.concatenate(pmap.obstacles)
     assert np.all(vertices * 2 == np.round(vertices * 2)), "vertices on the 0.5 m grid"
     assert min_gap_m(pmap) >= 8.0
+    assert boundary_clearance_m(pmap) >= 4.0, "no obstacle touches the bounds"
     for offset_m in (collision_offset_m(ROBOT_RADIUS_M["medium"]), 2.0):
         assert free_space_pieces(pmap, offset_m) == 1
 
@@ -274,6 +285,8 @@ def test_builtin_small_meets_its_spec(builtin):
     corners = np.concatenate(pmap.obstacles)
     assert np.all(corners == np.round(corners)), "walls on the 1 m grid"
     assert sum(not convex_vertices(o).all() for o in pmap.obstacles) >= 2, "joined walls"
+    assert min_gap_m(pmap) >= 2.0, "wall systems and furniture stand apart, not touching"
+    assert boundary_clearance_m(pmap) >= 2.0, "no wall touches the bounds"
     for radius_m in (ROBOT_RADIUS_M["small"], 0.5):
         assert free_space_pieces(pmap, collision_offset_m(radius_m)) == 1
 
@@ -283,6 +296,16 @@ def test_paper_small_and_medium_maps_have_closed_rooms(shared_dir):
     for name in ("medium", "small"):
         pmap = load_map(shared_dir / "data" / f"paper-{name}-map.json")
         assert free_space_pieces(pmap, collision_offset_m(ROBOT_RADIUS_M[name])) > 1
+
+
+@pytest.mark.parametrize("name", ["medium", "small"])
+def test_ovs_rarely_fails_on_the_builtin_maps(builtin, name):
+    """The Fig. 3 pairs of the path experiment: OVS finds a path for at least 99.5% of them."""
+    pmap, radius_m = builtin[name], ROBOT_RADIUS_M[name]
+    exact = registry.path_planner("exact")(pmap, robot_radius_m=radius_m)
+    starts, goals, _ = draw_pairs(pmap, exact.model, exact, 1000, 0, name)
+    lengths = registry.path_planner("ovs")(pmap, robot_radius_m=radius_m).plan_lengths(starts, goals)
+    assert np.isnan(lengths).sum() <= 5
 
 
 @pytest.mark.parametrize("name, resolution_m", [("large", 5.0), ("medium", 0.5), ("small", 0.25)])
