@@ -6,9 +6,9 @@ task nodes, and one return node ``e_i`` per robot (task to ``e_i`` costs ``C_tr[
 task costs ``C_rt[i, j]``, tasks between themselves ``C_t``, ``s_i`` to ``e_i`` 0 (an idle robot), and
 every other arc a large constant. Costs are integer metres; ``VEHICLES = R``, unit demand on tasks.
 
-Own depot. The released transform let a route that left from ``s_i`` come back through any ``e_q``.
-Here it cannot: the arc into ``s_i`` costs ``i M`` and the arc out of ``e_q`` costs ``(R - q) M`` with
-``M`` above every route limit, and ``DISTANCE = R M + L``. A route ``s_i -> ... -> e_i`` carries exactly
+Own depot (``own_depot``, the min-max profile). The released transform let a route that left from
+``s_i`` come back through any ``e_q``. With the offsets it cannot: the arc into ``s_i`` costs
+``i M`` and the arc out of ``e_q`` costs ``(R - q) M`` with ``M`` above every route limit, and ``DISTANCE = R M + L``. A route ``s_i -> ... -> e_i`` carries exactly
 ``R M`` on top of its length, while any other matching of starts to returns has a route with ``q < i``
 that carries at least ``(R + 1) M`` and so breaks ``DISTANCE``. The offsets add the same constant to
 every solution's total, so the objective is unchanged. Per-robot limits ride on the same arcs: robot
@@ -18,8 +18,12 @@ every solution's total, so the objective is unchanged. Per-robot limits ride on 
 another robot's return node (it penalises that, it does not forbid it), the route stays with its start
 robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`` counts it.
 
-* ``lkh3`` (paper profile): ``DISTANCE`` from ``1.5 x max_distance``, ``SPECIAL``,
-  ``MAX_TRIALS = 1000``, ``RUNS = 1``; objective total distance; bounded by the failure limit.
+* ``lkh3`` (paper profile): the released transform without the own-depot offsets (with them LKH-3
+  found no feasible tour at T200R50 in 250 s: the offsets dominate its penalty search), ``DISTANCE``
+  from ``1.5 x max_distance``, ``SPECIAL``, ``MAX_TRIALS = 1000``, ``RUNS = 1``; objective total
+  distance; bounded by the failure limit. Each route belongs to the robot whose start node opens it and
+  is evaluated back to that robot's own depot, whichever return node LKH-3 closed it with (the depots
+  lie in one strip, so LKH-3's objective and ours differ little); ``info["wrong_returns"]`` counts them.
 * ``lkh3-minmax``: LKH-3 applies ``MTSP_OBJECTIVE = MINMAX`` only to TSP/ATSP problems (an ADCVRP
   solves identically with and without it), and for those its min-max penalty ignores
   ``MTSP_MAX_SIZE`` (checked: capacity 6 gave a 15-task route), so that objective cannot carry
@@ -63,6 +67,7 @@ class LKH3Settings:
     budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
     first_run_share : share of the budget the first min-max run may use.
     tolerance_m : width at which the min-max bisection treats its bracket as closed.
+    own_depot : enforce returns to the robot's own depot with arc offsets (see the module docstring).
     """
 
     distance_factor: float = 1.5
@@ -72,9 +77,10 @@ class LKH3Settings:
     budget_s: float | None = None
     first_run_share: float = 0.3
     tolerance_m: float = 1.0
+    own_depot: bool = True
 
 
-PAPER = LKH3Settings()
+PAPER = LKH3Settings(own_depot=False)
 MINMAX = LKH3Settings(distance_factor=1.0, minmax=True, budget_s=10.0)
 
 
@@ -107,8 +113,11 @@ def route_bound_m(problem: Problem) -> int:
     return int(math.ceil(problem.C_rt.max() + (legs - 1) * problem.C_t.max() + problem.C_tr.max())) + legs + 1
 
 
-def adcvrp_graph(problem: Problem, limit_m: np.ndarray) -> ADCVRPGraph:
-    """Build the own-depot ADCVRP transform for per-robot route limits ``limit_m`` (metres, may be inf).
+def adcvrp_graph(problem: Problem, limit_m: np.ndarray, own_depot: bool = True) -> ADCVRPGraph:
+    """Build the ADCVRP transform for per-robot route limits ``limit_m`` (metres, may be inf).
+
+    ``own_depot`` adds the offsets of the module docstring that make a route return to its own robot's
+    depot; without them the graph is the released transform (any return node closes any route).
 
     A limit is lowered by 0.5 m per leg so that a route within it in rounded metres is within it in
     real metres too; limits above :func:`route_bound_m` are clipped to it. LKH-3 mishandles an ADCVRP
@@ -125,7 +134,7 @@ def adcvrp_graph(problem: Problem, limit_m: np.ndarray) -> ADCVRPGraph:
     limits[:R] = np.minimum(np.floor(np.asarray(limit_m, dtype=np.float64) - slack), bound)
     limits = np.maximum(limits, 0)
     largest = int(limits.max())
-    step = largest + 1
+    step = largest + 1 if own_depot else 0
     distance = V * step + largest
     forbidden = 2 * distance + 1
     n = 2 * V + T + 1
@@ -242,7 +251,7 @@ class LKH3Solver:
 
     def _run(self, problem: Problem, limit_m: np.ndarray, seed: int, run_s: float, timeout_s: float,
              start: TourRoutes | None = None, pi_file: Path | None = None, greedy_start: bool = False) -> TourRoutes:
-        graph = adcvrp_graph(problem, limit_m)
+        graph = adcvrp_graph(problem, limit_m, own_depot=self.settings.own_depot)
         params = {"SPECIAL": True, "MAX_TRIALS": self.settings.max_trials, "RUNS": self.settings.runs,
                   "SEED": seed + 1, "PRECISION": graph.precision, "TRACE_LEVEL": 0,
                   "TIME_LIMIT": f"{max(run_s, 0.01):.3f}"}
