@@ -156,7 +156,7 @@ def test_adcvrp_start_demands_give_each_robot_its_own_capacity():
 
 def test_lkh3_tours_return_every_route_to_its_own_depot(shared_dir):
     problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
-    solution = LKH3Solver(max_trials=100).solve(problem, time_limit=60.0, seed=3)
+    solution = LKH3Solver(max_trials=100, own_depot=True).solve(problem, time_limit=60.0, seed=3)
     assert solution.info["wrong_returns"] == 0 and solution.info["unattached_tasks"] == 0
     assert solution.info["lkh"].startswith(("elkai", "LKH executable"))
 
@@ -279,3 +279,77 @@ def test_cbba_converges_to_a_conflict_free_assignment(seed):
     solution = CBBASolver().solve(problem, time_limit=30.0, seed=0)
     assert solution.info["converged"]
     assert validate(problem, solution) == []
+
+
+def non_metric_problem(seed: int, n_robots: int, n_tasks: int, max_tasks: int) -> Problem:
+    """Independent uniform costs in [0, 4 km): asymmetric, and the triangle inequality fails by kilometres."""
+    rng = np.random.default_rng(seed)
+    robots = rng.uniform(0, 4000, (n_robots, 2))
+    tasks = rng.uniform(0, 4000, (n_tasks, 2))
+    C_rt = rng.uniform(0, 4000, (n_robots, n_tasks))
+    C_t = rng.uniform(0, 4000, (n_tasks, n_tasks))
+    np.fill_diagonal(C_t, 0.0)
+    C_tr = rng.uniform(0, 4000, (n_tasks, n_robots))
+    return Problem.from_matrices(f"non-metric-{seed}", robots, tasks, C_rt, C_t, C_tr, max_tasks=max_tasks,
+                                 max_distance=None)
+
+
+def test_cbba_unwarped_bids_cycle_on_non_metric_costs_and_warped_bids_converge():
+    problem = non_metric_problem(111, n_robots=2, n_tasks=8, max_tasks=4)
+    C_t = problem.C_t
+    assert (C_t[:, :, None] + C_t[None, :, :] < C_t[:, None, :]).any()  # a detour through a task is shorter
+    unwarped = [CBBASolver(bid_warping=False, max_rounds=rounds).solve(problem, time_limit=60.0, seed=0)
+                for rounds in range(1, 17)]
+    routes = [solution.routes for solution in unwarped]
+    # from round 3 on the paths repeat every 4 rounds, without ever settling
+    assert all(routes[r] == routes[r + 4] for r in range(2, 12))
+    assert all(routes[r] != routes[r + 1] for r in range(2, 15))
+    assert not CBBASolver(bid_warping=False, max_rounds=500).solve(problem, time_limit=60.0, seed=0).info["converged"]
+    warped = CBBASolver().solve(problem, time_limit=60.0, seed=0)
+    assert warped.info["converged"] and warped.info["warped_bids"] > 0
+    assert warped.info["unassigned_tasks"] == [] and warped.info["contested_tasks"] == []
+    assert validate(problem, warped) == []
+
+
+def test_cbba_converges_to_a_full_assignment_on_random_non_metric_costs():
+    unwarped_cycles = 0
+    for seed in range(40):
+        problem = non_metric_problem(seed, n_robots=3, n_tasks=10, max_tasks=4)
+        solution = CBBASolver().solve(problem, time_limit=60.0, seed=0)
+        assert solution.info["converged"], seed
+        assert validate(problem, solution) == [], seed
+        unwarped = CBBASolver(bid_warping=False, max_rounds=200).solve(problem, time_limit=60.0, seed=0)
+        unwarped_cycles += not unwarped.info["converged"]
+    assert unwarped_cycles > 0  # the sample holds instances the unwarped rule never settles
+
+
+@pytest.mark.parametrize("fixture", ["T30R5-s2-exact.json", "paper-example-T100R10-ovs.json"])
+def test_cbba_converges_to_a_full_assignment_on_the_fixtures(fixture, shared_dir):
+    problem = load_problem(shared_dir / "fixtures/auction" / fixture)
+    solution = CBBASolver().solve(problem, time_limit=60.0, seed=0)
+    assert solution.info["converged"] and solution.info["stopped_by"] == "converged"
+    assert solution.info["unassigned_tasks"] == [] and solution.info["contested_tasks"] == []
+    assert structural(validate(problem, solution)) == []
+    assert max(len(route) for route in solution.routes) <= problem.max_tasks.max()
+
+
+def test_cbba_warping_leaves_the_routes_of_exact_shortest_paths_alone(shared_dir):
+    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+    warped = CBBASolver().solve(problem, time_limit=60.0, seed=0)
+    unwarped = CBBASolver(bid_warping=False).solve(problem, time_limit=60.0, seed=0)
+    assert warped.info["warped_bids"] == 0
+    assert warped.routes == unwarped.routes
+
+
+def test_cbba_reports_a_task_no_robot_can_bid_on_and_leaves_it_out():
+    problem = euclidean_problem(14, n_robots=3, n_tasks=8, max_tasks=4, max_distance=None)
+    far = 5
+    C_rt, C_t, C_tr = problem.C_rt.copy(), problem.C_t.copy(), problem.C_tr.copy()
+    C_rt[:, far] = C_t[:, far] = 1e8  # 100 000 km away: discount ** 100 000 underflows to 0
+    C_t[far, far] = 0.0
+    unreachable = Problem.from_matrices("far", problem.robots, problem.tasks, C_rt, C_t, C_tr, max_tasks=4,
+                                        max_distance=None)
+    solution = CBBASolver().solve(unreachable, time_limit=60.0, seed=0)
+    assert solution.info["converged"]
+    assert solution.info["unassigned_tasks"] == [far]
+    assert validate(unreachable, solution) == [f"task {far} is not visited"]

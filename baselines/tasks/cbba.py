@@ -7,9 +7,10 @@ connected network):
    same tasks in visiting order). While the bundle holds fewer than ``max_tasks[i]`` tasks it scores
    every task not in it by the best marginal gain of inserting it anywhere in the path, with the path
    score ``sum over its tasks of discount ** (arrival distance / distance_unit)`` (arrival distance
-   along the path from the depot, as in the paper's ``lambda ** distance`` reward), and adds the best
-   task it outbids: a gain above its current view ``y[i, j]`` of the winning bid (equal bids go to the
-   lower robot id). It records itself as the winner ``z[i, j] = i`` with bid ``y[i, j]``.
+   along the path from the depot, as in the paper's ``lambda ** distance`` reward). Its bid on a task
+   is that gain capped by its bids on the tasks already in its bundle (bid warping, below). It adds the
+   task of highest gain among those whose bid beats its current view ``y[i, j]`` of the winning bid
+   (equal bids go to the lower robot id) and records itself as the winner ``z[i, j] = i`` with its bid.
 2. **Consensus.** Every robot receives every other robot's winning bids ``y``, winners ``z`` and time
    stamps ``s`` (``s[k, m]`` = the round in which ``k`` last heard from ``m``) and applies the
    update / reset / leave rules of the paper's Table 1 task by task. A robot outbid on a task of its
@@ -17,12 +18,33 @@ connected network):
    are reset (they were conditioned on the lost one).
 
 The rounds stop when one changes nothing (converged: every robot agrees on every winner), or at the
-usable share of the time limit, or after ``max_rounds``. Routes are the paths. The score is the
-time-discounted reward for which CBBA converges when the costs obey the triangle inequality; on costs
-that break it (OVS matrices do, slightly) the rounds may cycle (not seen on the paper's T100R10 OVS
-example: converged in 17 rounds), and a run stopped before convergence
-returns its paths as they are (``info["converged"] = False``), duplicates included. CBBA applies no
-distance limit (as the released code). It uses no randomness; ``seed`` is recorded only.
+usable share of the time limit, or after ``max_rounds``. Routes are the paths.
+
+**Bid warping.** Choi et al. prove convergence for scores with diminishing marginal gains: adding tasks
+to a bundle never raises the gain of another. Insertion gains keep that only while the costs obey the
+triangle inequality. OVS matrices break it by hundreds of metres (asymmetric, shortcuts through a task),
+so a task added late can be worth more than one added early; a robot outbid on the early one then drops
+a higher bid than it lost, and the rounds cycle (seen: on a seeded T200R50 instance of the large map the
+unwarped rule ran 71 136 rounds to a 120 s time limit and left two tasks unassigned; warped, it
+converges in 22 rounds). The fix is the bid warping of Johnson, Ponda, Choi and How ("Improving the
+efficiency of a decentralized tasking algorithm for UAV teams with asynchronous communications", 2010;
+"Asynchronous decentralized task allocation for dynamic environments", 2011): the bid posted on a new
+task is ``min(gain, y[i, k] for k in the bundle)``, so bids never rise along a bundle, which is what the
+convergence proof needs, whatever the costs. A robot outbid then drops only bids no higher than the one
+that beat it, so the winning bids, sorted highest first, rise lexicographically with every change and
+cannot come back: the rounds end. The robot still picks by true gain; the cap changes only the bid it
+posts and which tasks that bid wins. ``bid_warping=False`` runs the unwarped rule of Choi et al. On the
+exact-distance fixtures the cap changes a handful of additions and none of the routes.
+
+After convergence, with ``sum(max_tasks) >= T`` (which :class:`~mrtpp.problem.Problem` requires),
+every task has a winner: a robot with a free slot outbids any task without one, as every bid is
+positive. A task whose every gain underflows to 0 (costs beyond about 14 500 km at the paper's
+discount) cannot be bid on; it is listed in ``info["unassigned_tasks"]`` and the routes are returned as
+they are. A run stopped before convergence returns its paths as they are too (``info["converged"] =
+False``); tasks in more than one path are listed in ``info["contested_tasks"]``.
+``info["warped_bids"]`` counts the additions in which the cap changed the task added or lowered its
+bid. CBBA applies no distance limit (as the released code). It uses no randomness; ``seed`` is recorded
+only.
 
 Kernels are numba (``@njit(cache=True)``), like the proposed auction, so times compare algorithms.
 """
@@ -47,9 +69,13 @@ class CBBASettings:
 
     Attributes
     ----------
+    bid_warping : cap every bid by the robot's bids on the tasks already in its bundle (Johnson et al.,
+        2010), so that the rounds converge on any costs; ``False`` is the unwarped rule of Choi et al.
+        (2009), which may cycle when the costs break the triangle inequality.
     max_rounds : stop after this many rounds even without convergence (``None``: only the time limit).
     """
 
+    bid_warping: bool = True
     max_rounds: int | None = None
 
 
@@ -62,17 +88,22 @@ def _outbids(gain, mine, y_view, z_view):
 
 
 @njit(cache=True)
-def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt, C_t, rate, arrive, suffix):
+def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt, C_t, rate, warp, arrive, suffix,
+                  warped):
     """Phase 1 for robot ``i``: add outbidding tasks at their best insertion until full or none is left.
 
     Returns True when a task was added. ``arrive`` and ``suffix`` are scratch rows of length
     ``capacity + 1``. Gain of inserting ``j`` before path position ``n``: its own reward plus, for the
     tasks after it, their rewards times ``discount ** (detour / unit) - 1``, O(1) per position from the
-    suffix sums of the path's rewards.
+    suffix sums of the path's rewards. With ``warp`` the bid on ``j`` is ``min(gain, cap)``, ``cap`` =
+    the robot's bid on the last task of its bundle (the lowest, as bids never rise along a bundle); the
+    task added is the one of highest gain among those whose bid outbids. ``warped[0]`` counts the
+    additions in which the cap changed the task added or lowered its bid.
     """
     n_tasks = C_t.shape[0]
     added = False
     while n_bundle[i] < capacity:
+        cap = y[i, bundle[i, n_bundle[i] - 1]] if warp and n_bundle[i] > 0 else math.inf
         length = n_path[i]
         travelled = 0.0
         for n in range(length):
@@ -83,8 +114,11 @@ def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt,
         for n in range(length - 1, -1, -1):
             suffix[n] = suffix[n + 1] + math.exp(rate * arrive[n])
         best_gain = -1.0
+        best_bid = 0.0
         best_task = NONE
         best_at = 0
+        free_gain = -1.0
+        free_task = NONE
         for j in range(n_tasks):
             if held[i, j]:
                 continue
@@ -104,10 +138,17 @@ def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt,
                 if gain > gain_j:
                     gain_j = gain
                     at_j = n
-            if _outbids(gain_j, i, y[i, j], z[i, j]) and gain_j > best_gain:
+            if gain_j > free_gain and _outbids(gain_j, i, y[i, j], z[i, j]):
+                free_gain = gain_j
+                free_task = j
+            bid_j = min(gain_j, cap)
+            if _outbids(bid_j, i, y[i, j], z[i, j]) and gain_j > best_gain:
                 best_gain = gain_j
+                best_bid = bid_j
                 best_task = j
                 best_at = at_j
+        if best_task != free_task or best_bid < best_gain:
+            warped[0] += 1
         if best_task == NONE:
             break
         for n in range(length, best_at, -1):
@@ -117,7 +158,7 @@ def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt,
         bundle[i, n_bundle[i]] = best_task
         n_bundle[i] += 1
         held[i, best_task] = True
-        y[i, best_task] = best_gain
+        y[i, best_task] = best_bid
         z[i, best_task] = i
         added = True
     return added
@@ -128,7 +169,8 @@ def _receive(i, k, j, y_k, z_k, s_k, y, z, s_i):
     """Table 1 of Choi et al. (2009): receiver ``i`` updates its view of task ``j`` from sender ``k``.
 
     ``y_k, z_k, s_k`` are what ``k`` sent (its bid view, winner view, time stamps); ``y[i, j]``,
-    ``z[i, j]`` and ``s_i`` are the receiver's current state. Update copies ``k``'s view, reset clears it.
+    ``z[i, j]`` and ``s_i`` are the receiver's current state. Update copies ``k``'s view, reset clears it;
+    neither changes anything when the two views already agree.
     """
     y_i = y[i, j]
     z_i = z[i, j]
@@ -190,8 +232,11 @@ def _consensus(y, z, s, now):
         for k in range(n_robots):
             if k == i:
                 continue
+            heard_s = sent_s[k]
+            own_s = s[i]
             for j in range(n_tasks):
-                _receive(i, k, j, sent_y[k, j], sent_z[k, j], sent_s[k], y, z, s[i])
+                if sent_z[k, j] != z[i, j] or sent_y[k, j] != y[i, j]:  # agreeing views change nothing
+                    _receive(i, k, j, sent_y[k, j], sent_z[k, j], heard_s, y, z, own_s)
             for m in range(n_robots):
                 if m != i and sent_s[k, m] > s[i, m]:
                     s[i, m] = sent_s[k, m]
@@ -225,15 +270,19 @@ def _release(i, bundle, n_bundle, path, n_path, y, z, held):
 
 
 @njit(cache=True)
-def cbba_round(now, capacity, bundle, n_bundle, path, n_path, y, z, s, held, C_rt, C_t, rate):
-    """One synchronous CBBA round (bundle building, consensus, release); True if anything changed."""
+def cbba_round(now, capacity, bundle, n_bundle, path, n_path, y, z, s, held, C_rt, C_t, rate, warp, warped):
+    """One synchronous CBBA round (bundle building, consensus, release); True if anything changed.
+
+    ``warp`` turns bid warping on; ``warped[0]`` counts the additions the cap changed.
+    """
     n_robots = y.shape[0]
     width = bundle.shape[1] + 1
     arrive = np.empty(width)
     suffix = np.empty(width)
     changed = False
     for i in range(n_robots):
-        if _build_bundle(i, capacity[i], bundle, n_bundle, path, n_path, y, z, held, C_rt, C_t, rate, arrive, suffix):
+        if _build_bundle(i, capacity[i], bundle, n_bundle, path, n_path, y, z, held, C_rt, C_t, rate, warp, arrive,
+                         suffix, warped):
             changed = True
     before_y = y.copy()
     before_z = z.copy()
@@ -292,16 +341,25 @@ class CBBASolver:
         problem : the instance (``max_tasks`` is the bundle length; ``max_distance`` is not used).
         time_limit : failure limit in seconds.
         seed : recorded only (CBBA is deterministic).
+
+        Returns
+        -------
+        Solution
+            The paths, with ``info``: the settings, ``rounds``, ``converged``, ``stopped_by``
+            (``"converged"``, ``"time limit"`` or ``"max_rounds"``), ``warped_bids``,
+            ``unassigned_tasks`` and ``contested_tasks`` (task ids in no path / in several).
         """
         deadline = Deadline.begin(time_limit)
         state = _State.empty(problem)
         rate = math.log(problem.discount) / problem.distance_unit
+        warped = np.zeros(1, np.int64)
         rounds = 0
         stopped_by = "converged"
         while True:
             rounds += 1
             changed = cbba_round(rounds, state.capacity, state.bundle, state.n_bundle, state.path, state.n_path,
-                                 state.y, state.z, state.s, state.held, problem.C_rt, problem.C_t, rate)
+                                 state.y, state.z, state.s, state.held, problem.C_rt, problem.C_t, rate,
+                                 self.settings.bid_warping, warped)
             if not changed:
                 break
             if deadline.expired():
@@ -311,6 +369,8 @@ class CBBASolver:
                 stopped_by = "max_rounds"
                 break
         routes = [state.path[i, : state.n_path[i]].tolist() for i in range(problem.n_robots)]
+        visits = state.held.sum(axis=0)
         info = {**self.params, "rounds": rounds, "converged": stopped_by == "converged", "stopped_by": stopped_by,
-                "seed": seed}
+                "warped_bids": int(warped[0]), "unassigned_tasks": np.flatnonzero(visits == 0).tolist(),
+                "contested_tasks": np.flatnonzero(visits > 1).tolist(), "seed": seed}
         return Solution(routes, info)
