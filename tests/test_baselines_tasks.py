@@ -353,3 +353,26 @@ def test_cbba_reports_a_task_no_robot_can_bid_on_and_leaves_it_out():
     assert solution.info["converged"]
     assert solution.info["unassigned_tasks"] == [far]
     assert validate(unreachable, solution) == [f"task {far} is not visited"]
+
+
+def test_milp_runs_on_gurobi_when_its_licence_admits_the_model_and_falls_back_otherwise():
+    pytest.importorskip("gurobipy")
+    small = euclidean_problem(4, n_robots=3, n_tasks=8, max_tasks=4, max_distance=None)
+    on_gurobi = MILPLKH3Solver().solve(small, time_limit=60.0, seed=0)
+    on_highs = MILPLKH3Solver(backend="highs").solve(small, time_limit=60.0, seed=0)
+    assert on_gurobi.info["milp_backend"].startswith("gurobipy") and on_gurobi.info["gurobi_skipped"] is None
+    assert on_gurobi.info["mip_gap"] == pytest.approx(0.0, abs=1e-9)
+    assert bottleneck_of(small, robot_of(small, on_gurobi)) == pytest.approx(
+        bottleneck_of(small, robot_of(small, on_highs)))
+    large = euclidean_problem(5, n_robots=20, n_tasks=120, max_tasks=15, max_distance=None)  # 2400 binaries
+    fallback = MILPLKH3Solver().solve(large, time_limit=60.0, seed=0)
+    assert fallback.info["milp_backend"].startswith("HiGHS")
+    assert fallback.info["gurobi_skipped"].startswith("gurobipy refused")
+
+
+def robot_of(problem: Problem, solution: Solution) -> np.ndarray:
+    """Which robot each task went to."""
+    owner = np.empty(problem.n_tasks, dtype=np.int64)
+    for robot, route in enumerate(solution.routes):
+        owner[route] = robot
+    return owner

@@ -72,6 +72,7 @@ def test_timeouts_crashes_and_invalid_routes_are_recorded(tmp_path, test_solvers
     assert rows["segfault"]["status"] == "crashed" and "signal 11" in rows["segfault"]["error"]
     assert rows["raising"]["status"] == "crashed" and "deliberate failure" in rows["raising"]["error"]
     assert rows["forgetful"]["status"] == "infeasible"
+    assert rows["forgetful"]["max_distance_m"] == 30000.0  # a task left out: no comparable length
     assert any("task 0" in v for v in rows["forgetful"]["violations"])
 
 

@@ -145,3 +145,34 @@ def test_plan_problem_with_a_negative_cost(shared_dir, tmp_path):
 def test_plan_compat_for_a_solver_without_it(shared_dir, monkeypatch):
     assert_bad_input(mrtpp("plan", "--problem", shared_dir / "fixtures/auction/T30R5-s2-exact.json",
                            "--solver", "auction", "--compat", "sideways"), "sideways")
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["bench", "banana"], "banana"),
+    (["bench", "T10R2", "--solvers", "magic"], "magic"),
+    (["bench", "T10R2", "--trials", "0"], "trials"),
+    (["bench", "T10R2", "--budget", "700", "--time-limit", "600"], "budget_s"),
+    (["reproduce", "no-such-grid"], "no-such-grid"),
+    (["report", "--results", "/nonexistent/results"], "runs.sqlite"),
+])
+def test_bench_bad_input(args, needle, tmp_path):
+    assert_bad_input(mrtpp(*args, "--results", tmp_path) if args[0] != "report" else mrtpp(*args), needle)
+
+
+def test_bench_refuses_a_store_from_an_incompatible_grid(tmp_path):
+    first = mrtpp("bench", "T6R2", "--trials", "1", "--solvers", "auction", "--time-limit", "60", "--results", tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert_bad_input(mrtpp("bench", "T6R2", "--trials", "1", "--solvers", "auction", "--time-limit", "30",
+                           "--results", tmp_path), "time_limit_s")
+
+
+def test_mrtpp_solvers_plugs_in_a_solver(tmp_path):
+    import os
+
+    env = {**os.environ, "MRTPP_SOLVERS": "sleepy=tests.solvers_for_tests:SleepySolver"}
+    result = subprocess.run([sys.executable, "-m", "mrtpp", "bench", "T6R2", "--trials", "1", "--solvers",
+                             "sleepy,auction", "--results", str(tmp_path)], capture_output=True, text=True,
+                            cwd=REPO, env=env, timeout=300)
+    assert result.returncode == 0, result.stderr
+    rows = list(csv.DictReader((tmp_path / "bench-T6R2.csv").open()))
+    assert {r["solver"] for r in rows} == {"sleepy", "auction"}

@@ -106,8 +106,19 @@ def pending_jobs(
     return jobs
 
 
+def covers_every_task_once(problem: Problem, routes: list[list[int]]) -> bool:
+    """One route per robot and every task in exactly one of them."""
+    visited = sorted(task for route in routes for task in route)
+    return len(routes) == problem.n_robots and visited == list(range(problem.n_tasks))
+
+
 def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
-    """The stored row of a finished job; distances always come from :func:`mrtpp.problem.evaluate`."""
+    """The stored row of a finished job; distances always come from :func:`mrtpp.problem.evaluate`.
+
+    An infeasible solution keeps its real distances when it still visits every task exactly once (over
+    ``max_tasks`` or ``max_distance``, limits the paper treats as soft); one that leaves tasks out or
+    repeats them has no comparable length and is scored with the penalty distance, like a failure.
+    """
     row = {
         "instance": job.instance, "trial": job.trial, "solver": job.entry.label, "config_hash": job.config_hash,
         "grp": job.group, "map": config.map, "planner": config.planner, "seed": job.seed,
@@ -125,9 +136,11 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
                        violations=[f"routes cannot be evaluated: {err}"],
                        max_distance_m=config.penalty_m, total_distance_m=None)
             return row
+        complete = covers_every_task_once(job.problem, outcome.routes)
         row.update(status="ok" if evaluation.feasible else "infeasible", solve_time_s=outcome.solve_time_s,
                    routes=outcome.routes, violations=evaluation.violations,
-                   max_distance_m=evaluation.max_distance_m, total_distance_m=evaluation.total_distance_m)
+                   max_distance_m=evaluation.max_distance_m if complete else config.penalty_m,
+                   total_distance_m=evaluation.total_distance_m if complete else None)
     else:
         row.update(status=outcome.status, solve_time_s=config.time_limit_s, routes=None, violations=[],
                    max_distance_m=config.penalty_m, total_distance_m=None)

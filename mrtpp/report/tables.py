@@ -1,8 +1,9 @@
 """Table-I-style summaries built from stored runs only (nothing is rerun).
 
 Rules of the paper (Section V-B): a run past its limit, or one that crashed, counts as the limit and the
-penalty distance (stored that way by the runner). Infeasible runs keep their real distances, are counted
-in their own column and flagged in the markdown next to the distance they contribute to.
+penalty distance (stored that way by the runner). Infeasible runs keep their real distances when they
+visit every task once (else the penalty), are counted in their own column and flagged in the markdown
+next to the distance they contribute to; bold marks the best among solvers with no such run.
 The lower bound is ``max_j min_i (C_rt[i, j] + C_tr[j, i])`` per instance; the gap is the largest route
 over that bound, in percent, averaged over the trials.
 """
@@ -61,7 +62,8 @@ def _cell(mean: float, std: float, bold: bool, digits: int | None) -> str:
 def to_markdown(table: pd.DataFrame) -> str:
     """The paper's layout: one row per instance, time [s] and largest route [km] per solver.
 
-    The best mean of each instance is bold; ``†n`` marks n infeasible runs, ``⏱n`` n timeouts or crashes.
+    The best mean of each instance among the solvers whose every run was feasible is bold; ``†n`` marks
+    n infeasible runs, ``⏱n`` n timeouts or crashes.
     Lower bound and each solver's mean gap follow in a second table.
     """
     if table.empty:
@@ -73,8 +75,10 @@ def to_markdown(table: pd.DataFrame) -> str:
     gaps = ["| " + " | ".join(gaps_head) + " |", "|" + "---|" * len(gaps_head)]
     for (group, instance), part in table.groupby(["group", "instance"], sort=False):
         part = part.set_index("solver")
-        best_time = part["time_s_mean"].min()
-        best_dist = part["dist_km_mean"].min()
+        clean = part[(part["timeouts"] + part["crashes"] + part["infeasible"]) == 0]
+        ranked = clean if not clean.empty else part
+        best_time = ranked["time_s_mean"].min()
+        best_dist = ranked["dist_km_mean"].min()
         times, dists, gap_cells = [], [], []
         for solver in solvers:
             if solver not in part.index:
@@ -83,18 +87,21 @@ def to_markdown(table: pd.DataFrame) -> str:
                 gap_cells.append("")
                 continue
             r = part.loc[solver]
-            times.append(_cell(r.time_s_mean, r.time_s_std, np.isclose(r.time_s_mean, best_time), None))
+            eligible = solver in ranked.index
+            times.append(_cell(r.time_s_mean, r.time_s_std, eligible and np.isclose(r.time_s_mean, best_time), None))
             marks = ""
             if r.infeasible:
                 marks += f" †{int(r.infeasible)}"
             if r.timeouts + r.crashes:
                 marks += f" ⏱{int(r.timeouts + r.crashes)}"
-            dists.append(_cell(r.dist_km_mean, r.dist_km_std, np.isclose(r.dist_km_mean, best_dist), 2) + marks)
+            dists.append(_cell(r.dist_km_mean, r.dist_km_std, eligible and np.isclose(r.dist_km_mean, best_dist), 2)
+                         + marks)
             gap_cells.append(f"{r.gap_pct_mean:.2f}")
         lines.append("| " + " | ".join([group, instance] + times + dists) + " |")
         gaps.append("| " + " | ".join([instance, f"{part['lb_km_mean'].iloc[0]:.2f}"] + gap_cells) + " |")
-    legend = ("\nBold: best mean per instance. †n: n runs infeasible (kept with their real distance). "
-              "⏱n: n runs timed out or crashed (scored as the time limit and the penalty distance).\n")
+    legend = ("\nBold: best mean per instance among solvers with every run feasible. †n: n runs infeasible "
+              "(kept with their real distance when every task is visited once, else scored as the penalty "
+              "distance). ⏱n: n runs timed out or crashed (scored as the time limit and the penalty distance).\n")
     return "\n".join(lines) + "\n" + legend + "\n" + "\n".join(gaps) + "\n"
 
 
