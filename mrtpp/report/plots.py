@@ -28,7 +28,7 @@ def plot_groups(table: pd.DataFrame, out_png: str | Path) -> Path:
             axes[1, column].errorbar(x, lines["dist_km_mean"], yerr=lines["dist_km_std"], marker="o", capsize=3,
                                      label=solver)
         bound = part.drop_duplicates("instance").set_index("instance").reindex(instances)["lb_km_mean"]
-        axes[1, column].plot(x, bound, "k--", label="lower bound")
+        axes[1, column].plot(x, bound, "k--", marker="_", markersize=18, label="lower bound")
         axes[0, column].set_yscale("log")
         axes[0, column].set_ylabel("solve time [s]")
         axes[1, column].set_ylabel("largest route [km]")
