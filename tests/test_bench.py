@@ -145,3 +145,16 @@ def test_bad_scenario_is_an_input_error(tmp_path):
     bad.write_text('[[groups]]\ninstances = ["banana"]\n[[solvers]]\nname = "auction"\n')
     with pytest.raises(InputError, match="banana"):
         load_config(bad)
+
+
+def test_estimate_uses_stored_runs_then_budgets_then_limits():
+    from mrtpp.bench.estimate import estimate_seconds
+
+    config = small_config([SolverEntry("auction", "auction"), SolverEntry("ortools-minmax", "ortools-minmax"),
+                           SolverEntry("sleepy", "sleepy")], groups=(Group("g", ("T8R2", "T16R2")),), trials=1)
+    registry.TASK_SOLVERS.setdefault("sleepy", TEST_SOLVERS["sleepy"])
+    stored = [{"instance": "T8R2", "trial": 5, "solver": "auction", "config_hash": "old", "solve_time_s": 0.5}]
+    likely, worst, pending = estimate_seconds(config, stored)
+    assert pending == 6 and worst == 6 * config.time_limit_s
+    # auction: 0.5 s on T8R2, twice that on T16R2; ortools-minmax: its 1 s budget; sleepy: the 30 s limit
+    assert likely == pytest.approx(0.5 + 1.0 + 2 * 1.0 + 2 * 30.0)

@@ -1,8 +1,9 @@
 """How long a grid will take, printed before ``mrtpp reproduce`` starts.
 
-A pending run is expected to take what the same solver took on the same instance in runs already stored;
-without such a run, its search budget for the anytime baselines, or the paper's Table I mean for the
-paper's methods (a conservative guide: our implementations are faster), or else its time limit.
+A pending run is expected to take what the same solver took in runs already stored, on the same
+instance or else on the stored instance nearest in size (scaled linearly by the number of tasks); without any, its search budget for the anytime
+baselines, or the paper's Table I mean for the paper's methods (a conservative guide: several of our
+implementations are much faster), or else its time limit.
 """
 
 from __future__ import annotations
@@ -50,9 +51,17 @@ def estimate_seconds(config: BenchConfig, rows: list[dict]) -> tuple[float, floa
     return likely, worst, pending
 
 
+def _size(spec: str) -> np.ndarray:
+    tasks, robots = spec[1:].split("R")
+    return np.array([float(tasks), float(robots)])
+
+
 def _guess(entry, spec: str, seen: dict, budgeted: bool, config: BenchConfig) -> float:
-    if (spec, entry.label) in seen:
-        return float(np.median(seen[(spec, entry.label)]))
+    mine = [instance for instance, label in seen if label == entry.label]
+    if mine:
+        nearest = min(mine, key=lambda instance: float(np.abs(_size(instance) - _size(spec)).sum()))
+        scale = 1.0 if budgeted else _size(spec)[0] / _size(nearest)[0]  # linear in the tasks
+        return scale * float(np.median(seen[(nearest, entry.label)]))
     if budgeted:
         return float(entry.settings.get("budget_s", config.budget_s))
     if entry.name in _PAPER_SOLVERS and spec in _PAPER_TIME_S:
