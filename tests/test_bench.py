@@ -147,12 +147,11 @@ def test_bad_scenario_is_an_input_error(tmp_path):
         load_config(bad)
 
 
-def test_estimate_uses_stored_runs_then_budgets_then_limits():
+def test_estimate_uses_stored_runs_then_budgets_then_limits(test_solvers):
     from mrtpp.bench.estimate import estimate_seconds
 
     config = small_config([SolverEntry("auction", "auction"), SolverEntry("ortools-minmax", "ortools-minmax"),
                            SolverEntry("sleepy", "sleepy")], groups=(Group("g", ("T8R2", "T16R2")),), trials=1)
-    registry.TASK_SOLVERS.setdefault("sleepy", TEST_SOLVERS["sleepy"])
     stored = [{"instance": "T8R2", "trial": 5, "solver": "auction", "config_hash": "old", "solve_time_s": 0.5}]
     likely, worst, pending = estimate_seconds(config, stored)
     assert pending == 6 and worst == 6 * config.time_limit_s
