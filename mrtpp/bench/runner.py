@@ -65,7 +65,18 @@ def versions() -> dict:
 def machine() -> dict:
     """The machine a run happened on."""
     return {"node": platform.node(), "system": platform.system(), "machine": platform.machine(),
-            "processor": platform.processor(), "cpus": os.cpu_count()}
+            "processor": _cpu_model(), "cpus": os.cpu_count()}
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as cpuinfo:
+            for line in cpuinfo:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
 
 
 def pending_jobs(

@@ -99,10 +99,17 @@ def to_markdown(table: pd.DataFrame) -> str:
             gap_cells.append(f"{r.gap_pct_mean:.2f}")
         lines.append("| " + " | ".join([group, instance] + times + dists) + " |")
         gaps.append("| " + " | ".join([instance, f"{part['lb_km_mean'].iloc[0]:.2f}"] + gap_cells) + " |")
+    long = ["| Instance | Solver | Time [s] | Largest route [km] | Gap to LB [%] | Infeasible | Timeouts + crashes |",
+            "|---|---|---|---|---|---|---|"]
+    for r in table.itertuples():
+        long.append(f"| {r.instance} | {r.solver} | {r.time_s_mean:.3g} ± {r.time_s_std:.2g} | "
+                    f"{r.dist_km_mean:.2f} ± {r.dist_km_std:.2f} | {r.gap_pct_mean:.2f} | {r.infeasible} | "
+                    f"{r.timeouts + r.crashes} |")
     legend = ("\nBold: best mean per instance among solvers with every run feasible. †n: n runs infeasible "
               "(kept with their real distance when every task is visited once, else scored as the penalty "
               "distance). ⏱n: n runs timed out or crashed (scored as the time limit and the penalty distance).\n")
-    return "\n".join(lines) + "\n" + legend + "\n" + "\n".join(gaps) + "\n"
+    return ("\n".join(lines) + "\n" + legend + "\n" + "\n".join(gaps) + "\n\nOne line per solver and instance "
+            "(lower bound LB as above):\n\n" + "\n".join(long) + "\n")
 
 
 def write_tables(table: pd.DataFrame, stem: str | Path) -> tuple[Path, Path]:
