@@ -234,8 +234,9 @@ def plan(
         out_file.write_text(json.dumps(document, indent=1))
     bound = lower_bound_m(problem)
     gap = 100.0 * (evaluation.max_distance_m / bound - 1.0) if bound > 0 else float("nan")
+    quality = f"gap {gap:.2f}%" if evaluation.complete else "INCOMPLETE: tasks left out or repeated"
     out.print(f"{solver}{' (' + compat + ')' if compat else ''} on {problem.name}: "
-              f"largest route {evaluation.max_distance_m:.2f} m (lower bound {bound:.2f} m, gap {gap:.2f}%), "
+              f"largest route {evaluation.max_distance_m:.2f} m (lower bound {bound:.2f} m, {quality}), "
               f"total {evaluation.total_distance_m:.2f} m, solve {1000 * solve_time_s:.2f} ms, "
               f"{'feasible' if evaluation.feasible else 'INFEASIBLE'}")
     for violation in evaluation.violations:

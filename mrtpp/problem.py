@@ -152,6 +152,8 @@ class Evaluation:
     total_distance_m : the sum over robots.
     violations : every violated constraint, as one-line messages (see :func:`validate`).
     feasible : no violations.
+    complete : one route per robot and every task visited exactly once (only the limits ``max_tasks``
+        and ``max_distance`` may be violated); the distances of an incomplete solution do not compare.
     """
 
     distances_m: np.ndarray
@@ -159,6 +161,7 @@ class Evaluation:
     total_distance_m: float
     violations: list[str]
     feasible: bool
+    complete: bool
 
 
 def _task_id(value: Any, n_tasks: int) -> int | None:
@@ -229,7 +232,11 @@ def evaluate(problem: Problem, solution: Solution) -> Evaluation:
     """
     distances = _distances_m(problem, solution.routes)
     violations = validate(problem, solution)
-    return Evaluation(distances, float(distances.max()), float(distances.sum()), violations, not violations)
+    ids = [_task_id(task, problem.n_tasks) for route in solution.routes for task in route]
+    complete = (len(solution.routes) == problem.n_robots and None not in ids
+                and sorted(ids) == list(range(problem.n_tasks)))
+    return Evaluation(distances, float(distances.max()), float(distances.sum()), violations, not violations,
+                      complete)
 
 
 def lower_bound_m(problem: Problem) -> float:

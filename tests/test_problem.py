@@ -210,3 +210,18 @@ def test_every_fixture_loads(shared_dir):
         problem = load_problem(path)
         assert problem.C_rt.shape == (problem.n_robots, problem.n_tasks)
         assert 0.0 < lower_bound_m(problem) < 15000.0
+
+
+def test_evaluation_says_whether_every_task_is_visited_once():
+    robots = np.array([[0.0, 0.0], [10.0, 0.0]])
+    tasks = np.array([[1.0, 1.0], [2.0, 2.0], [3.0, 3.0]])
+    C_rt = np.ones((2, 3))
+    C_t = np.ones((3, 3)) - np.eye(3)
+    problem = Problem.from_matrices("complete", robots, tasks, C_rt, C_t, C_rt.T.copy(), max_tasks=[1, 2],
+                                    max_distance=None)
+    assert evaluate(problem, Solution([[0, 1], [2]])).complete  # over max_tasks, but complete
+    assert not evaluate(problem, Solution([[0, 1], [2]])).feasible
+    assert not evaluate(problem, Solution([[0], [2]])).complete  # task 1 left out
+    assert not evaluate(problem, Solution([[0, 1], [1, 2]])).complete  # task 1 twice
+    assert not evaluate(problem, Solution([[0, 1, 7], [2]])).complete  # unknown id
+    assert not evaluate(problem, Solution([[0, 1, 2]])).complete  # a route missing

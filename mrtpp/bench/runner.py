@@ -117,12 +117,6 @@ def pending_jobs(
     return jobs
 
 
-def covers_every_task_once(problem: Problem, routes: list[list[int]]) -> bool:
-    """One route per robot and every task in exactly one of them."""
-    visited = sorted(task for route in routes for task in route)
-    return len(routes) == problem.n_robots and visited == list(range(problem.n_tasks))
-
-
 def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
     """The stored row of a finished job; distances always come from :func:`mrtpp.problem.evaluate`.
 
@@ -147,7 +141,7 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
                        violations=[f"routes cannot be evaluated: {err}"],
                        max_distance_m=config.penalty_m, total_distance_m=None)
             return row
-        complete = covers_every_task_once(job.problem, outcome.routes)
+        complete = evaluation.complete
         row.update(status="ok" if evaluation.feasible else "infeasible", solve_time_s=outcome.solve_time_s,
                    routes=outcome.routes, violations=evaluation.violations,
                    max_distance_m=evaluation.max_distance_m if complete else config.penalty_m,
