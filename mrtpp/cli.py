@@ -98,27 +98,36 @@ def maps_generate(
 @app.command()
 def matrix(
     map_spec: str = typer.Option("large", "--map", help="Built-in map name or map file."),
-    instance_spec: str = typer.Option(..., "--instance", help="Instance spec such as T200R20."),
+    instance_spec: str = typer.Option(..., "--instance", help="Instance spec such as T200R20, or an "
+                                      "mrtpp-instance/1 file (e.g. the paper's example instance)."),
     seed: int = typer.Option(0, "--seed", help="Instance seed."),
     planner: str = typer.Option("ovs", "--planner", help="Path planner (ovs, exact, ...)."),
     out_file: Path = typer.Option(..., "--out", help="Output .npz with points and matrices."),
     workers: Optional[int] = typer.Option(None, "--workers", help="Worker processes (default: all cores)."),
     robot_radius_m: float = typer.Option(2.5, "--robot-radius", help="Robot radius (m)."),
     cache: bool = typer.Option(True, "--cache/--no-cache", help="Use results/cache/."),
+    compat: Optional[str] = typer.Option(None, "--compat", help="'reference': return legs as the released "
+                                         "code takes them (the reverse of the depot-to-task paths)."),
 ) -> None:
-    """Draw an instance and build its robot-task, task-task and task-robot cost matrices."""
+    """Draw (or read) an instance and build its robot-task, task-task and task-robot cost matrices."""
+    if compat not in (None, "reference", "default"):
+        raise InputError(f"--compat '{compat}': expected 'reference' or 'default'")
     from mrtpp import registry
     from mrtpp.costs import build_cost_matrices
     from mrtpp.maps import load_map
-    from mrtpp.scenario import draw_instance
+    from mrtpp.scenario import draw_instance, load_instance
 
     registry.path_planner(planner)
     pmap = load_map(map_spec)
-    instance = draw_instance(pmap, instance_spec, seed, robot_radius_m=robot_radius_m)
+    if instance_spec.endswith(".json"):
+        instance = load_instance(instance_spec)
+    else:
+        instance = draw_instance(pmap, instance_spec, seed, robot_radius_m=robot_radius_m)
     with _progress() as bar:
         task = bar.add_task(f"{planner} matrix {instance.name}", total=None)
         matrices = build_cost_matrices(
             pmap, instance, planner, robot_radius_m=robot_radius_m, workers=workers,
+            return_legs="reversed" if compat == "reference" else "planned",
             cache_dir=Path("results/cache") if cache else None,
             progress=lambda done, total: bar.update(task, completed=done, total=total),
         )

@@ -58,11 +58,11 @@ def cache_key(pmap: PolygonMap, planner: str, params: dict, points: np.ndarray) 
     return digest.hexdigest()[:32]
 
 
-def ordered_pairs(n_robots: int, n_tasks: int) -> tuple[np.ndarray, np.ndarray]:
+def ordered_pairs(n_robots: int, n_tasks: int, plan_returns: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Every (source, target) index pair the matrices need, indices into ``Instance.points``.
 
     Robots are points ``0..R-1`` and tasks ``R..R+T-1``: robot-to-task, task-to-task (both directions,
-    no diagonal) and task-to-robot.
+    no diagonal) and, with ``plan_returns``, task-to-robot.
     """
     robots = np.arange(n_robots)
     tasks = np.arange(n_robots, n_robots + n_tasks)
@@ -70,7 +70,7 @@ def ordered_pairs(n_robots: int, n_tasks: int) -> tuple[np.ndarray, np.ndarray]:
     tt = np.array(np.meshgrid(tasks, tasks, indexing="ij")).reshape(2, -1)
     tt = tt[:, tt[0] != tt[1]]
     tr = np.array(np.meshgrid(tasks, robots, indexing="ij")).reshape(2, -1)
-    pairs = np.hstack([rt, tt, tr])
+    pairs = np.hstack([rt, tt, tr] if plan_returns else [rt, tt])
     return pairs[0], pairs[1]
 
 
@@ -138,6 +138,7 @@ def build_cost_matrices(
     *,
     robot_radius_m: float = 2.5,
     planner_params: dict | None = None,
+    return_legs: str = "planned",
     workers: int | None = None,
     cache_dir: str | Path | None = Path("results/cache"),
     progress: Progress | None = None,
@@ -146,6 +147,10 @@ def build_cost_matrices(
 
     Parameters
     ----------
+    return_legs
+        ``"planned"``: task-to-depot paths are planned like every other pair; ``"reversed"``: the
+        released implementation's shortcut, ``C_tr[j, i] = C_rt[i, j]`` (with OVS the two differ, by up
+        to 260 m on the paper's example instance).
     workers
         Worker processes for pairwise planners; default: every CPU core.
     cache_dir
@@ -161,8 +166,10 @@ def build_cost_matrices(
     planner_obj = registry.path_planner(planner)(pmap, robot_radius_m=robot_radius_m, **(planner_params or {}))
     points = instance.points
     n_robots, n_tasks = len(instance.robots), len(instance.tasks)
-    sources, targets = ordered_pairs(n_robots, n_tasks)
-    key = cache_key(pmap, planner, dict(planner_obj.params), points)
+    if return_legs not in ("planned", "reversed"):
+        raise InputError(f"return legs '{return_legs}': expected 'planned' or 'reversed'")
+    sources, targets = ordered_pairs(n_robots, n_tasks, plan_returns=return_legs == "planned")
+    key = cache_key(pmap, planner, {**planner_obj.params, "return_legs": return_legs}, points)
     cache_file = Path(cache_dir) / f"{key}.npz" if cache_dir is not None else None
     if cache_file is not None and cache_file.exists():
         with np.load(cache_file) as stored:
@@ -181,7 +188,7 @@ def build_cost_matrices(
     full[sources, targets] = lengths
     C_rt = full[:n_robots, n_robots:].copy()
     C_t = full[n_robots:, n_robots:].copy()
-    C_tr = full[n_robots:, :n_robots].copy()
+    C_tr = full[n_robots:, :n_robots].copy() if return_legs == "planned" else C_rt.T.copy()
     if cache_file is not None:
         cache_file.parent.mkdir(parents=True, exist_ok=True)
         partial = cache_file.with_suffix(".tmp.npz")

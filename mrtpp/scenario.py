@@ -122,18 +122,6 @@ def _draw_free(rng, model, area, n, separation, max_draws, pmap, what) -> np.nda
     return chosen
 
 
-def instance_to_dict(instance: Instance) -> dict:
-    """The ``mrtpp-instance/1`` document of an instance."""
-    return {
-        "format": INSTANCE_FORMAT,
-        "name": instance.name,
-        "map": instance.map_name,
-        "seed": instance.seed,
-        "robots": instance.robots.tolist(),
-        "tasks": instance.tasks.tolist(),
-    }
-
-
 def load_instance(path: str | Path) -> Instance:
     """Read an ``mrtpp-instance/1`` file (the paper's example instance uses this format)."""
     path = Path(path)

@@ -80,3 +80,18 @@ def test_unreachable_pair_is_an_error_naming_the_points():
     inside = Instance("T2R1", "courtyard", np.array([[95.0, 10.0]]), np.array([[50.0, 50.0], [10.0, 10.0]]))
     with pytest.raises(InputError, match=r"no path from robot 0 \(95.00, 10.00\) to task 0 \(50.00, 50.00\)"):
         build_cost_matrices(pmap, inside, "exact", workers=1, cache_dir=None)
+
+
+def test_reference_matrices_of_the_paper_example_equal_the_released_ones(shared_dir):
+    import json
+
+    from mrtpp.scenario import load_instance
+
+    pmap = load_map(shared_dir / "data/paper-large-map.json")
+    instance = load_instance(shared_dir / "data/paper-example-T100R10.json")
+    ours = build_cost_matrices(pmap, instance, "ovs", return_legs="reversed", workers=2, cache_dir=None)
+    released = json.loads((shared_dir / "fixtures/auction/paper-example-T100R10-ovs.json").read_text())["costs"]
+    for key, name in (("robot_task", "C_rt"), ("task_task", "C_t"), ("task_robot", "C_tr")):
+        assert np.abs(np.asarray(released[key]) - getattr(ours, name)).max() <= 0.005 + 1e-9  # 2-decimal rounding
+    planned = build_cost_matrices(pmap, instance, "ovs", workers=2, cache_dir=None)
+    assert np.abs(planned.C_tr - ours.C_tr).max() > 1.0  # OVS is not symmetric: planned returns differ
