@@ -1,8 +1,6 @@
 """The regression check of `mrtpp perf` on synthetic numbers, and the stability of its calibration."""
 
-import numpy as np
-
-from mrtpp.perf import Metric, calibration_s, check, measure
+from mrtpp.perf import check
 
 
 def _result(ms: float, largest_m: float = 12345.678) -> dict:
@@ -38,16 +36,11 @@ def test_tolerance_is_a_parameter():
     assert check(_result(12.0), _result(10.0), tolerance=0.3) == []
 
 
-def _session() -> dict:
-    """A miniature quick session: one numpy workload measured next to the calibration."""
-    rng = np.random.default_rng(0)
-    data = rng.random((300, 300))
-    metric = Metric("matmul", "ms")
-    measure(metric, lambda: data @ data, repetitions=7)
-    return {"metrics": {"matmul": metric.to_dict()}, "quality": {}}
+def test_back_to_back_quick_runs_pass_against_each_other():
+    """The real `mrtpp perf --quick` workloads, twice in a row: the second checks clean against the first."""
+    from mrtpp.perf import run_perf
 
-
-def test_back_to_back_sessions_pass_against_each_other():
-    calibration_s()  # compile once
-    first, second = _session(), _session()
-    assert check(second, first) == [] or check(_session(), first) == []
+    first = run_perf(quick=True)
+    second = run_perf(quick=True)
+    assert set(first["metrics"]) == set(second["metrics"]) and first["quality"] == second["quality"]
+    assert check(second, first) == []

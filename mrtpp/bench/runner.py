@@ -128,7 +128,7 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
         "instance": job.instance, "trial": job.trial, "solver": job.entry.label, "config_hash": job.config_hash,
         "grp": job.group, "map": config.map, "planner": config.planner, "seed": job.seed,
         "matrix_time_s": job.matrix_time_s, "lower_bound_m": job.lower_bound_m,
-        "time_limit_s": config.time_limit_s, "budget_s": job.settings.get("budget_s"),
+        "time_limit_s": config.time_limit_s, "budget_s": config.budget_s,
         "penalty_m": config.penalty_m, "info": outcome.info, "error": outcome.error,
         "versions": versions(), "machine": machine(),
         "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),

@@ -25,13 +25,26 @@ def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
     return picked
 
 
+def provenance(config: BenchConfig, rows: list[dict]) -> str:
+    """Markdown lines naming the grid's settings and the machines and versions its runs ran on."""
+    machines = {(m.get("processor") or m.get("machine", "?"), m.get("cpus")) for m in (r["machine"] for r in rows)}
+    versions = {tuple(sorted(r["versions"].items())) for r in rows}
+    lines = [f"Grid `{config.name}`: map `{config.map}`, cost matrices by `{config.planner}`, {config.trials} "
+             f"trial(s), failure limit {config.time_limit_s:g} s (scored {config.penalty_m / 1000:g} km), "
+             f"anytime budget {config.budget_s:g} s, {config.max_tasks} tasks and "
+             f"{config.max_distance_m / 1000:g} km per robot."]
+    lines += [f"Machine: {cpu}, {cpus} cores." for cpu, cpus in sorted(machines, key=str)]
+    lines += ["Versions: " + ", ".join(f"{k} {v}" for k, v in items) + "." for items in sorted(versions)]
+    return "\n\n".join(lines) + "\n"
+
+
 def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: str | Path) -> list[Path]:
     """Write ``<name>.csv``, ``<name>.md`` and ``<name>.png`` under ``results_dir``; return the paths."""
     results_dir = Path(results_dir)
     mine = grid_rows(config, rows)
     instances = [spec for group in config.groups for spec in group.instances]
     table = summarise(mine, [entry.label for entry in config.solvers], instances)
-    written = list(write_tables(table, results_dir / name))
+    written = list(write_tables(table, results_dir / name, provenance(config, mine)))
     if not table.empty:
         written.append(plot_groups(table, results_dir / f"{name}.png"))
         picture = plot_instance_routes(config, mine, results_dir / f"{name}-routes.png")

@@ -112,11 +112,11 @@ def to_markdown(table: pd.DataFrame) -> str:
             "(lower bound LB as above):\n\n" + "\n".join(long) + "\n")
 
 
-def write_tables(table: pd.DataFrame, stem: str | Path) -> tuple[Path, Path]:
-    """Write ``<stem>.csv`` and ``<stem>.md``."""
+def write_tables(table: pd.DataFrame, stem: str | Path, footer: str = "") -> tuple[Path, Path]:
+    """Write ``<stem>.csv`` and ``<stem>.md`` (with ``footer`` markdown after the tables)."""
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
     table.to_csv(csv_path, index=False, float_format="%.6g")
-    md_path.write_text(to_markdown(table))
+    md_path.write_text(to_markdown(table) + ("\n" + footer if footer else ""))
     return csv_path, md_path
