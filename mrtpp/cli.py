@@ -22,7 +22,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
                   help="Multi-robot task and path planning benchmarks (OVS + memory-aware auction).")
 maps_app = typer.Typer(no_args_is_help=True, help="Built-in maps: list, draw, generate.")
 app.add_typer(maps_app, name="maps")
-console = Console(stderr=True)
+console = Console(stderr=True, soft_wrap=True)
 out = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160)
 
 
