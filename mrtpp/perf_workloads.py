@@ -3,7 +3,9 @@
 - OVS and exact single queries on 200 seeded free start/goal pairs (milliseconds per query);
 - the OVS cost matrices of a seeded T200R20 instance, one worker process (seconds per build);
 - ``auction`` and ``lrca`` on seeded T200R20 and T500R50 instances whose matrices come from the exact
-  planner (milliseconds per solve).
+  planner (milliseconds per solve);
+- one whole benchmark run of ``auction`` on T200R20 through the harness (fork, warm-up, solve, pipe,
+  evaluation, SQLite commit; milliseconds per run): its excess over the bare solve is the harness overhead.
 
 Quality figures: the summed path lengths of both planners on the fixed pairs and the largest route of each
 solver on each instance. All are deterministic, so any change is a change of behaviour.
@@ -11,6 +13,7 @@ solver on each instance. All are deterministic, so any change is a change of beh
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass
 from typing import Callable
 
@@ -19,6 +22,7 @@ import numpy as np
 PERF_SEED = 20251214
 N_PAIRS = 200
 SOLVES_PER_SAMPLE = 5
+HARNESS_RUNS = 10
 
 
 @dataclass
@@ -49,6 +53,10 @@ def _free_pairs(model, pmap, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]
 def workloads() -> list[Workload]:
     """Every workload, in measuring order (each prepares its own inputs lazily)."""
     from baselines.paths.visgraph import VisibilityGraphPlanner
+    from mrtpp.bench.config import BenchConfig, Group, SolverEntry
+    from mrtpp.bench.executors import LocalExecutor
+    from mrtpp.bench.runner import Job, make_row
+    from mrtpp.bench.store import ResultsStore
     from mrtpp.costs import build_cost_matrices
     from mrtpp.maps import load_map
     from mrtpp.planning.collision import CollisionModel
@@ -109,8 +117,20 @@ def workloads() -> list[Workload]:
         return Workload(f"{solver}_{spec}", "ms", lambda: problem_for(spec), run, quality, 15, 45,
                         per=SOLVES_PER_SAMPLE)
 
+    def harness_run():
+        """``HARNESS_RUNS`` auction solves of T200R20 through the benchmark harness, one worker."""
+        problem = problem_for("T200R20")
+        config = BenchConfig(name="perf", groups=(Group("", ("T200R20",)),),
+                             solvers=(SolverEntry("auction", "auction"),), trials=HARNESS_RUNS)
+        jobs = [Job("", "T200R20", trial, PERF_SEED, config.solvers[0], {}, "perf", problem, 0.0, 0.0)
+                for trial in range(HARNESS_RUNS)]
+        with tempfile.TemporaryDirectory() as folder, ResultsStore(folder) as store:
+            LocalExecutor(1).run(jobs, config, lambda job, outcome: store.add(make_row(job, outcome, config)))
+
     loads = [query_load("ovs", OVSPlanner), query_load("exact", VisibilityGraphPlanner),
              Workload("ovs_matrix_T200R20", "s", matrix_prepare, matrix_run, lambda: {}, 3, 7, warm_up=False)]
     for spec in ("T200R20", "T500R50"):
         loads += [solver_load("auction", spec), solver_load("lrca", spec)]
+    loads.append(Workload("harness_auction_T200R20", "ms", lambda: problem_for("T200R20"), harness_run,
+                          lambda: {}, 5, 11, per=HARNESS_RUNS))
     return loads
