@@ -8,8 +8,8 @@ every other arc a large constant. Costs are integer metres; ``VEHICLES = R``, un
 
 Own depot (``own_depot``, the min-max profile). The released transform let a route that left from
 ``s_i`` come back through any ``e_q``. With the offsets it cannot: the arc into ``s_i`` costs
-``i M`` and the arc out of ``e_q`` costs ``(R - q) M`` with ``M`` above every route limit, and ``DISTANCE = R M + L``. A route ``s_i -> ... -> e_i`` carries exactly
-``R M`` on top of its length, while any other matching of starts to returns has a route with ``q < i``
+``i M`` and the arc out of ``e_q`` costs ``(R - q) M`` with ``M`` above every route limit, and
+``DISTANCE = R M + L``. A route ``s_i -> ... -> e_i`` carries exactly ``R M`` on top of its length, while any other matching of starts to returns has a route with ``q < i``
 that carries at least ``(R + 1) M`` and so breaks ``DISTANCE``. The offsets add the same constant to
 every solution's total, so the objective is unchanged. Per-robot limits ride on the same arcs: robot
 ``i``'s start arc carries ``L - l_i`` more (``L`` the largest limit), and its start node demands

@@ -136,7 +136,10 @@ def _checked(config: BenchConfig, source) -> BenchConfig:
 
 def solver_entries(text: str) -> tuple[SolverEntry, ...]:
     """``--solvers a,b`` or ``all`` (every registered task solver)."""
-    names = sorted(registry.TASK_SOLVERS) if text.strip() == "all" else [s.strip() for s in text.split(",") if s.strip()]
+    if text.strip() == "all":
+        names = sorted(registry.TASK_SOLVERS)
+    else:
+        names = [name.strip() for name in text.split(",") if name.strip()]
     for name in names:
         registry.task_solver(name)
     return tuple(SolverEntry(name, name) for name in names)

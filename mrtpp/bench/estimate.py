@@ -1,9 +1,9 @@
 """How long a grid will take, printed before ``mrtpp reproduce`` starts.
 
 A pending run is expected to take what the same solver took in runs already stored, on the same
-instance or else on the stored instance nearest in size (scaled linearly by the number of tasks); without any, its search budget for the anytime
-baselines, or the paper's Table I mean for the paper's methods (a conservative guide: several of our
-implementations are much faster), or else its time limit.
+instance or else on the stored instance nearest in size (scaled linearly by the number of tasks);
+without any, its search budget for the anytime baselines, or the paper's Table I mean for the paper's
+methods (a conservative guide: several of our implementations are much faster), or else its time limit.
 """
 
 from __future__ import annotations
