@@ -3,7 +3,8 @@
 Machines here are shared and noisy, so absolute times are not compared. Every metric is also divided by
 the median time of a fixed calibration workload measured in the same process, interleaved with the
 metrics (so a slow phase of the machine slows both). ``--check`` fails when a calibrated metric is more
-than ``tolerance`` worse than the baseline, or when a quality figure of a deterministic run changed: speed
+than ``tolerance`` worse than the baseline (metrics marked ``checked: false``, such as the harness
+overhead, whose time goes mostly to process start-up and disk writes, are reported only), or when a quality figure of a deterministic run changed: speed
 may drift, results must not.
 """
 
@@ -61,6 +62,7 @@ class Metric:
     samples_s: list[float] = field(default_factory=list)
     calibrations_s: list[float] = field(default_factory=list)
     per: int = 1  # operations per sample: the metric is seconds per operation
+    checked: bool = True  # compared by ``check``; False: reported only
 
     def to_dict(self) -> dict:
         """Median raw time per operation and the median of the per-repetition calibrated ratios."""
@@ -69,7 +71,7 @@ class Metric:
         scale = {"s": 1.0, "ms": 1e3}[self.unit]
         return {"raw": float(np.median(samples)) * scale, "unit": self.unit, "calibrated": float(np.median(ratios)),
                 "repetitions": len(samples), "spread_pct": _spread_pct(samples),
-                "calibrated_spread_pct": _spread_pct(ratios)}
+                "calibrated_spread_pct": _spread_pct(ratios), "checked": self.checked}
 
 
 def _spread_pct(samples: list[float]) -> float:
@@ -95,6 +97,8 @@ def check(current: dict, baseline: dict, tolerance: float = DEFAULT_TOLERANCE) -
     """Every regression of ``current`` against ``baseline``, one line each (empty = pass)."""
     problems = []
     for name, base in baseline.get("metrics", {}).items():
+        if not base.get("checked", True):
+            continue
         now = current.get("metrics", {}).get(name)
         if now is None:
             problems.append(f"{name}: missing from this run")
@@ -135,7 +139,7 @@ def run_perf(quick: bool, progress: Callable[[str], None] | None = None) -> dict
     for load in workloads():
         say(load.name)
         load.prepare()
-        metric = Metric(load.name, load.unit, per=load.per)
+        metric = Metric(load.name, load.unit, per=load.per, checked=load.checked)
         if load.warm_up:
             load.run()
         measure(metric, load.run, load.quick_reps if quick else load.full_reps)

@@ -38,6 +38,7 @@ class Workload:
     full_reps: int
     per: int = 1
     warm_up: bool = True  # run once untimed before measuring
+    checked: bool = True  # False: reported only (its time is dominated by process start-up and disk writes)
 
 
 def _free_pairs(model, pmap, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -132,5 +133,5 @@ def workloads() -> list[Workload]:
     for spec in ("T200R20", "T500R50"):
         loads += [solver_load("auction", spec), solver_load("lrca", spec)]
     loads.append(Workload("harness_auction_T200R20", "ms", lambda: problem_for("T200R20"), harness_run,
-                          lambda: {}, 5, 11, per=HARNESS_RUNS))
+                          lambda: {}, 5, 11, per=HARNESS_RUNS, checked=False))
     return loads

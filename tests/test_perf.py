@@ -44,3 +44,9 @@ def test_back_to_back_quick_runs_pass_against_each_other():
     second = run_perf(quick=True)
     assert set(first["metrics"]) == set(second["metrics"]) and first["quality"] == second["quality"]
     assert check(second, first) == []
+
+
+def test_metrics_reported_only_are_not_checked():
+    slow = {"metrics": {"harness": {"raw": 50.0, "unit": "ms", "calibrated": 5.0, "checked": False}}, "quality": {}}
+    fast = {"metrics": {"harness": {"raw": 10.0, "unit": "ms", "calibrated": 1.0, "checked": False}}, "quality": {}}
+    assert check(slow, fast) == []
