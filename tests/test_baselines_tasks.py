@@ -376,3 +376,10 @@ def robot_of(problem: Problem, solution: Solution) -> np.ndarray:
     for robot, route in enumerate(solution.routes):
         owner[route] = robot
     return owner
+
+
+def test_lkh3_paper_profile_can_start_from_the_greedy_tour(shared_dir):
+    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+    solution = LKH3Solver(max_trials=50, greedy_start=True).solve(problem, time_limit=60.0, seed=0)
+    assert solution.info["greedy_start"] is True
+    assert evaluate(problem, solution).complete

@@ -24,6 +24,10 @@ robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`
   distance; bounded by the failure limit. Each route belongs to the robot whose start node opens it and
   is evaluated back to that robot's own depot, whichever return node LKH-3 closed it with (the depots
   lie in one strip, so LKH-3's objective and ours differ little); ``info["wrong_returns"]`` counts them.
+  From scratch, as released, LKH-3 sometimes ends on a tour that breaks a constraint, and elkai then
+  returns no tour (seen in 6 of the 17 Table I instances of one trial, T200R90 among them); with
+  ``greedy_start = true`` (a setting, e.g. in a scenario's ``[[solvers]]`` entry) it started from
+  :func:`greedy_tour` and solved T200R90 in 5.4 s (14.49 km) where from scratch it found nothing in 67 s.
 * ``lkh3-minmax``: LKH-3 applies ``MTSP_OBJECTIVE = MINMAX`` only to TSP/ATSP problems (an ADCVRP
   solves identically with and without it), and for those its min-max penalty ignores
   ``MTSP_MAX_SIZE`` (checked: capacity 6 gave a 15-task route), so that objective cannot carry
@@ -68,6 +72,8 @@ class LKH3Settings:
     first_run_share : share of the budget the first min-max run may use.
     tolerance_m : width at which the min-max bisection treats its bracket as closed.
     own_depot : enforce returns to the robot's own depot with arc offsets (see the module docstring).
+    greedy_start : paper profile: start LKH-3 from :func:`greedy_tour` instead of from scratch (the
+        min-max profile always does).
     """
 
     distance_factor: float = 1.5
@@ -78,6 +84,7 @@ class LKH3Settings:
     first_run_share: float = 0.3
     tolerance_m: float = 1.0
     own_depot: bool = True
+    greedy_start: bool = False
 
 
 PAPER = LKH3Settings(own_depot=False)
@@ -285,7 +292,8 @@ class LKH3Solver:
         if s.minmax:
             with tempfile.TemporaryDirectory(prefix="mrtpp-lkh3-") as keep:
                 return self._minmax(problem, limit_m, seed, deadline, info, Path(keep) / "pi.txt")
-        found = self._run(problem, limit_m, seed, deadline.remaining_s(), deadline.kill_in_s())
+        found = self._run(problem, limit_m, seed, deadline.remaining_s(), deadline.kill_in_s(),
+                          greedy_start=s.greedy_start)
         return Solution(found.routes, {**info, "lkh_calls": 1, "wrong_returns": found.wrong_returns,
                                        "unattached_tasks": found.unattached})
 
