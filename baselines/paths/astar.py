@@ -23,8 +23,7 @@ from baselines.paths.grid import (
     GridPlanner,
     GridSearch,
     heap_pop,
-    heap_push_or_decrease,
-    octile_cells,
+    relax,
 )
 
 
@@ -63,14 +62,7 @@ def astar_step(budget, free, nx, ny, state, g, parent, seen, closed, heap, heap_
                 step = SQRT2
             else:
                 step = 1.0
-            g_new = g_cur + step
-            if seen[nb] == stamp and not g_new < g[nb]:
-                continue
-            seen[nb] = stamp
-            g[nb] = g_new
-            parent[nb] = cur
-            h = octile_cells(nb, goal, nx)
-            heap_push_or_decrease(nb, g_new + h, h, state, heap, heap_f, heap_h, pos)
+            relax(nb, cur, g_cur + step, goal, nx, stamp, state, g, parent, seen, heap, heap_f, heap_h, pos)
     return EXHAUSTED
 
 

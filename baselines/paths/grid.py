@@ -120,6 +120,18 @@ def heap_push_or_decrease(cell: int, f: float, h: float, state, heap, heap_f, he
 
 
 @njit(cache=True)
+def relax(cell, cur, g_new, goal, nx, stamp, state, g, parent, seen, heap, heap_f, heap_h, pos) -> None:
+    """Reach ``cell`` from ``cur`` at cost ``g_new``: keep it if it improves ``cell`` and queue it (A*, JPS)."""
+    if seen[cell] == stamp and not g_new < g[cell]:
+        return
+    seen[cell] = stamp
+    g[cell] = g_new
+    parent[cell] = cur
+    h = octile_cells(cell, goal, nx)
+    heap_push_or_decrease(cell, g_new + h, h, state, heap, heap_f, heap_h, pos)
+
+
+@njit(cache=True)
 def heap_pop(state, heap, heap_f, heap_h, pos) -> int:
     """Remove and return the cell with the smallest key (the heap must not be empty)."""
     top = heap[0]

@@ -38,8 +38,8 @@ from baselines.paths.grid import (
     GridPlanner,
     GridSearch,
     heap_pop,
-    heap_push_or_decrease,
     octile_cells,
+    relax,
 )
 
 
@@ -172,14 +172,8 @@ def jps_step(budget, free, nx, ny, state, g, parent, seen, closed, heap, heap_f,
             state[4] += count
             if jp < 0 or closed[jp] == stamp:
                 continue
-            g_new = g[cur] + octile_cells(cur, jp, nx)
-            if seen[jp] == stamp and not g_new < g[jp]:
-                continue
-            seen[jp] = stamp
-            g[jp] = g_new
-            parent[jp] = cur
-            h = octile_cells(jp, goal, nx)
-            heap_push_or_decrease(jp, g_new + h, h, state, heap, heap_f, heap_h, pos)
+            relax(jp, cur, g[cur] + octile_cells(cur, jp, nx), goal, nx, stamp, state, g, parent, seen,
+                  heap, heap_f, heap_h, pos)
     return EXHAUSTED
 
 
