@@ -1,6 +1,5 @@
 """LRCA: released routes in reference mode; by default the auction's routes from the full-route gain."""
 
-import json
 
 import numpy as np
 import pytest
@@ -9,13 +8,7 @@ from hypothesis import strategies as st
 
 from baselines.tasks.lrca import LRCASolver, reference_route_marginal_gain, route_marginal_gain
 from mrtpp.auction import AuctionSolver, memory_aware_bid, reference_memory_aware_bid
-from mrtpp.problem import load_problem
-from test_auction import FIXTURES, assignment_violations, problems
-
-
-def fixture(shared_dir, name):
-    path = shared_dir / "fixtures" / "auction" / f"{name}.json"
-    return load_problem(path), json.loads(path.read_text())["expected"]["reference"]
+from test_auction import FIXTURES, assignment_violations, fixture, problems
 
 
 @pytest.mark.parametrize("name", FIXTURES)
