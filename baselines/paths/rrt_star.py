@@ -89,6 +89,28 @@ def _add_node(x, y, par, cost_m, nodes, parent, cost, first_child, next_sibling,
 
 
 @njit(cache=True)
+def _cheapest_parent(x, y, best, best_cost, skip, count, near_buf, nodes, cost, edge_start, edge_end,
+                     obstacle_bbox, obstacle_edge_offsets):
+    """The near node (other than ``skip``) that reaches ``(x, y)`` cheapest along a free segment.
+
+    Starts from the candidate ``best`` at ``best_cost``; returns the winner and its cost.
+    """
+    for i in range(count):
+        q = near_buf[i]
+        if q == skip:
+            continue
+        qx = nodes[q, 0]
+        qy = nodes[q, 1]
+        c = cost[q] + math.sqrt((qx - x) * (qx - x) + (qy - y) * (qy - y))
+        if c < best_cost and not segment_hits_any_edge(
+            qx, qy, x, y, edge_start, edge_end, obstacle_bbox, obstacle_edge_offsets
+        ):
+            best = q
+            best_cost = c
+    return best, best_cost
+
+
+@njit(cache=True)
 def _nearest(x, y, nodes, bucket_head, bucket_next, x0, y0, cell_m, nbx, nby):
     """Index of the tree node nearest to (x, y): bucket rings until no closer node can remain."""
     bx, by = _bucket(x, y, x0, y0, cell_m, nbx, nby)
@@ -205,20 +227,9 @@ def rrt_star_step(
         radius = min(step_m, gamma * math.sqrt(math.log(n + 1.0) / (n + 1.0)))
         count = _near(nx_, ny_, radius, nodes, bucket_head, bucket_next, x0, y0, cell_m, nbx, nby,
                       near_buf)
-        best = nearest
-        best_cost = cost[nearest] + d * scale
-        for i in range(count):
-            q = near_buf[i]
-            if q == nearest:
-                continue
-            qx = nodes[q, 0]
-            qy = nodes[q, 1]
-            c = cost[q] + math.sqrt((qx - nx_) * (qx - nx_) + (qy - ny_) * (qy - ny_))
-            if c < best_cost and not segment_hits_any_edge(
-                qx, qy, nx_, ny_, edge_start, edge_end, obstacle_bbox, obstacle_edge_offsets
-            ):
-                best = q
-                best_cost = c
+        best, best_cost = _cheapest_parent(nx_, ny_, nearest, cost[nearest] + d * scale, nearest, count,
+                                           near_buf, nodes, cost, edge_start, edge_end, obstacle_bbox,
+                                           obstacle_edge_offsets)
         k = _add_node(nx_, ny_, best, best_cost, nodes, parent, cost, first_child, next_sibling,
                       bucket_head, bucket_next, state, x0, y0, cell_m, nbx, nby)
         for i in range(count):
@@ -237,18 +248,8 @@ def rrt_star_step(
             continue
         count = _near(gx, gy, step_m, nodes, bucket_head, bucket_next, x0, y0, cell_m, nbx, nby,
                       near_buf)
-        best = -1
-        best_cost = np.inf
-        for i in range(count):
-            q = near_buf[i]
-            qx = nodes[q, 0]
-            qy = nodes[q, 1]
-            c = cost[q] + math.sqrt((qx - gx) * (qx - gx) + (qy - gy) * (qy - gy))
-            if c < best_cost and not segment_hits_any_edge(
-                qx, qy, gx, gy, edge_start, edge_end, obstacle_bbox, obstacle_edge_offsets
-            ):
-                best = q
-                best_cost = c
+        best, best_cost = _cheapest_parent(gx, gy, -1, np.inf, -1, count, near_buf, nodes, cost, edge_start,
+                                           edge_end, obstacle_bbox, obstacle_edge_offsets)
         if best >= 0:
             state[_GOAL_NODE] = _add_node(
                 gx, gy, best, best_cost, nodes, parent, cost, first_child, next_sibling,
@@ -316,6 +317,27 @@ class RRTStarPlanner:
         self._near = np.zeros(max_nodes, dtype=np.int64)
         self._stack = np.zeros(max_nodes, dtype=np.int64)
         self._state = np.zeros(3, dtype=np.int64)
+        self._root(xmin, ymin)  # compile the kernels now, so that no query's clock pays for it
+        self._grow(0, xmin, ymin)
+
+    def _root(self, sx: float, sy: float) -> None:
+        """Empty the tree and plant its root at the start."""
+        self._bucket_head[:] = -1
+        self._state[:] = 0
+        _add_node(sx, sy, -1, 0.0, self._nodes, self._parent, self._cost, self._first_child,
+                  self._next_sibling, self._bucket_head, self._bucket_next, self._state,
+                  self._bounds[0], self._bounds[1], self.step_m, self._nbx, self._nby)
+
+    def _grow(self, iterations: int, gx: float, gy: float) -> int:
+        """Up to ``iterations`` sampling iterations towards the goal ``(gx, gy)``; the kernel's status."""
+        m = self.model
+        return rrt_star_step(
+            iterations, gx, gy, self.step_m, self.goal_bias, self._gamma,
+            self.max_iterations, self._bounds, self._nodes, self._parent, self._cost,
+            self._first_child, self._next_sibling, self._bucket_head, self._bucket_next,
+            self._near, self._stack, self._state, self.step_m, self._nbx, self._nby,
+            m.edge_start, m.edge_end, m.obstacle_bbox, m.obstacle_edge_offsets,
+        )
 
     @property
     def last_iterations(self) -> int:
@@ -343,19 +365,9 @@ class RRTStarPlanner:
         if not (m.point_free((sx, sy)) and m.point_free((gx, gy))):
             return None
         _seed(self._query_seed(sx, sy, gx, gy))
-        self._bucket_head[:] = -1
-        self._state[:] = 0
-        _add_node(sx, sy, -1, 0.0, self._nodes, self._parent, self._cost, self._first_child,
-                  self._next_sibling, self._bucket_head, self._bucket_next, self._state,
-                  self._bounds[0], self._bounds[1], self.step_m, self._nbx, self._nby)
+        self._root(sx, sy)
         while True:
-            status = rrt_star_step(
-                CHUNK_ITERATIONS, gx, gy, self.step_m, self.goal_bias, self._gamma,
-                self.max_iterations, self._bounds, self._nodes, self._parent, self._cost,
-                self._first_child, self._next_sibling, self._bucket_head, self._bucket_next,
-                self._near, self._stack, self._state, self.step_m, self._nbx, self._nby,
-                m.edge_start, m.edge_end, m.obstacle_bbox, m.obstacle_edge_offsets,
-            )
+            status = self._grow(CHUNK_ITERATIONS, gx, gy)
             if status == FOUND:
                 break
             if status == EXHAUSTED or time.perf_counter() > deadline:
