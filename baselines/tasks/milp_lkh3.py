@@ -37,6 +37,11 @@ from baselines.tasks import lkh_runner
 from baselines.tasks.limits import Deadline
 from mrtpp.problem import Problem, Solution
 
+try:  # optional extra; imported with the module so that no solve's clock pays for it (about 10 ms)
+    import gurobipy
+except ImportError:
+    gurobipy = None
+
 
 @dataclass(frozen=True)
 class MILPLKH3Settings:
@@ -113,9 +118,9 @@ def _solve_highs(problem: Problem, model: _Model, time_limit_s: float, mip_rel_g
 
 
 def _solve_gurobi(problem: Problem, model: _Model, time_limit_s: float, mip_rel_gap: float, seed: int) -> Assignment:
-    import gurobipy as gp
-    from gurobipy import GRB
-
+    if gurobipy is None:
+        raise ImportError("backend 'gurobi' needs gurobipy (pip install gurobipy)")
+    gp, GRB = gurobipy, gurobipy.GRB
     finite_lb = np.isfinite(model.row_lb)
     equal = finite_lb & (model.row_lb == model.row_ub)
     with gp.Env(empty=True) as env:
@@ -156,9 +161,7 @@ def bottleneck_milp(problem: Problem, *, backend: str, time_limit_s: float, mip_
         raise ValueError(f"unknown MILP backend {backend!r} (expected auto, gurobi or highs)")
     if backend == "gurobi":
         return _solve_gurobi(problem, model, time_limit_s, mip_rel_gap, seed), None
-    try:
-        import gurobipy
-    except ImportError:
+    if gurobipy is None:
         return _solve_highs(problem, model, time_limit_s, mip_rel_gap), "gurobipy is not installed"
     try:
         return _solve_gurobi(problem, model, time_limit_s, mip_rel_gap, seed), None
