@@ -26,7 +26,7 @@ from mrtpp.errors import InputError
 from mrtpp.geometry import offset_polygon
 
 FORMAT = "mrtpp-map/1"
-MAPS_DIR = Path(__file__).resolve().parents[1] / "scenarios" / "maps"
+MAPS_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "maps"
 
 BUILTIN_SEEDS: dict[str, int] = {"large": 7, "medium": 2, "small": 2}
 """Generator seed of each built-in map: ``generate_map(name, BUILTIN_SEEDS[name])`` rebuilds its file."""
