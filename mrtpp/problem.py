@@ -4,7 +4,7 @@ A :class:`Problem` holds robot depots, task points, the three cost matrices (met
 equation (2): at most ``max_tasks`` tasks and ``max_distance`` metres per robot. A :class:`Solution` is
 only routes; :func:`evaluate` recomputes every distance from the matrices (depot, tasks in order, back
 to the robot's own depot) and :func:`validate` lists every violated constraint. No solver's own
-distance claim is ever reported.
+distance claim is ever reported; :func:`load_solution` reads a written solution back as routes only.
 """
 
 from __future__ import annotations
@@ -26,6 +26,9 @@ SOLUTION_FORMAT = "mrtpp-solution/1"
 _REQUIRED_KEYS = ("format", "name", "robots", "tasks", "max_tasks", "max_distance", "discount", "distance_unit")
 _OPTIONAL_KEYS = ("costs", "map", "expected")
 _COST_KEYS = {"robot_task": "C_rt", "task_task": "C_t", "task_robot": "C_tr"}
+_SOLUTION_REQUIRED_KEYS = ("format", "routes")
+_SOLUTION_RECORDED_KEYS = ("solver", "problem", "distances", "max_distance", "total_distance", "feasible",
+                           "violations", "solve_time_s", "info")
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
@@ -376,6 +379,11 @@ def load_problem(path: str | Path) -> Problem:
     InputError
         One line naming the file and the item, for unreadable files and malformed JSON too.
     """
+    return problem_from_dict(_read_json(path), str(path))
+
+
+def _read_json(path: str | Path) -> Any:
+    """The decoded JSON document in a file; :class:`InputError` naming the file when there is none."""
     try:
         text = Path(path).read_text()
     except OSError as err:
@@ -383,10 +391,9 @@ def load_problem(path: str | Path) -> Problem:
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a text file") from None
     try:
-        data = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as err:
         raise InputError(f"{path}: malformed JSON at line {err.lineno} column {err.colno}: {err.msg}") from None
-    return problem_from_dict(data, str(path))
 
 
 def _per_robot_json(values: np.ndarray, convert) -> Any:
@@ -430,3 +437,92 @@ def solution_document(problem: Problem, solution: Solution, *, solver: str, solv
         "feasible": evaluation.feasible, "violations": evaluation.violations,
         "solve_time_s": float(solve_time_s), "info": dict(solution.info),
     }
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+_RECORDED_TYPES = {
+    "solver": (lambda v: isinstance(v, str), "a string"),
+    "problem": (lambda v: isinstance(v, str), "a string"),
+    "distances": (lambda v: isinstance(v, list) and all(d is None or _is_real(d) for d in v),
+                  "a list of lengths or nulls"),
+    "max_distance": (lambda v: v is None or _is_real(v), "a length or null"),
+    "total_distance": (lambda v: v is None or _is_real(v), "a length or null"),
+    "feasible": (lambda v: isinstance(v, bool), "true or false"),
+    "violations": (lambda v: isinstance(v, list) and all(isinstance(m, str) for m in v), "a list of strings"),
+    "solve_time_s": (lambda v: _is_real(v) and 0 <= v < math.inf, "a finite non-negative time in seconds"),
+    "info": (lambda v: isinstance(v, dict), "a JSON object"),
+}
+
+
+def _routes(value: Any, source: str) -> list[list[int]]:
+    if not isinstance(value, list):
+        raise InputError(f"{source}: routes: expected a list of routes, one list of task ids per robot")
+    for robot, route in enumerate(value):
+        if not isinstance(route, list):
+            raise InputError(f"{source}: routes[{robot}]: expected a list of task ids, got {route!r}")
+        for position, task in enumerate(route):
+            if isinstance(task, bool) or not isinstance(task, int) or task < 0:
+                raise InputError(f"{source}: routes[{robot}][{position}]: expected a non-negative integer "
+                                 f"task id, got {task!r}")
+    return [list(route) for route in value]
+
+
+def solution_from_dict(data: Any, source: str, problem: Problem | None = None) -> Solution:
+    """Build a :class:`Solution` from a parsed ``mrtpp-solution/1`` document (see :func:`solution_document`).
+
+    Only ``format`` and ``routes`` are required. The figures the document records (distances,
+    feasibility, violations, solve time) are checked for their type and otherwise ignored:
+    :func:`evaluate` recomputes them. The loader checks structure only; whether the routes are feasible
+    (every task once, the limits of equation (2)) is for :func:`evaluate`.
+
+    Parameters
+    ----------
+    data : the parsed JSON document.
+    source : names the input in error messages (usually the file path).
+    problem : when given, the routes must be one per robot and name only its tasks.
+
+    Raises
+    ------
+    InputError
+        One line naming ``source`` and the item: wrong format, unknown or missing keys, routes that are
+        not lists of non-negative integers, recorded figures of the wrong type, routes that do not fit
+        ``problem``.
+    """
+    if not isinstance(data, dict):
+        raise InputError(f"{source}: expected a JSON object")
+    if data.get("format") != SOLUTION_FORMAT:
+        raise InputError(f"{source}: format: expected '{SOLUTION_FORMAT}', got {data.get('format')!r}")
+    unknown = sorted(set(data) - set(_SOLUTION_REQUIRED_KEYS) - set(_SOLUTION_RECORDED_KEYS))
+    if unknown:
+        raise InputError(f"{source}: unknown key {', '.join(repr(k) for k in unknown)}")
+    if "routes" not in data:
+        raise InputError(f"{source}: missing key 'routes'")
+    for key in _SOLUTION_RECORDED_KEYS:
+        is_valid, expected = _RECORDED_TYPES[key]
+        if key in data and not is_valid(data[key]):
+            raise InputError(f"{source}: {key}: expected {expected}")
+    routes = _routes(data["routes"], source)
+    if problem is not None:
+        if len(routes) != problem.n_robots:
+            raise InputError(f"{source}: routes: {len(routes)} routes for the {problem.n_robots} robots of "
+                             f"problem {problem.name!r}")
+        for robot, route in enumerate(routes):
+            for position, task in enumerate(route):
+                if task >= problem.n_tasks:
+                    raise InputError(f"{source}: routes[{robot}][{position}]: task {task} is not one of the "
+                                     f"{problem.n_tasks} tasks of problem {problem.name!r}")
+    return Solution(routes, dict(data.get("info", {})))
+
+
+def load_solution(path: str | Path, problem: Problem | None = None) -> Solution:
+    """Read an ``mrtpp-solution/1`` file, as ``mrtpp plan --out`` writes it (see :func:`solution_from_dict`).
+
+    Raises
+    ------
+    InputError
+        One line naming the file and the item, for unreadable files and malformed JSON too.
+    """
+    return solution_from_dict(_read_json(path), str(path), problem)

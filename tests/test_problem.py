@@ -1,4 +1,4 @@
-"""The problem model, the one evaluator, the validator, the lower bound and the problem file reader."""
+"""The problem model, the one evaluator, the validator, the lower bound and the problem and solution readers."""
 
 import json
 import math
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from mrtpp.errors import InputError
-from mrtpp.problem import (Problem, Solution, evaluate, load_problem, lower_bound_m, problem_from_dict,
-                           problem_to_dict, solution_document, validate)
+from mrtpp.problem import (Problem, Solution, evaluate, load_problem, load_solution, lower_bound_m,
+                           problem_from_dict, problem_to_dict, solution_document, solution_from_dict, validate)
 
 # Two robots, three tasks, deliberately asymmetric so every matrix direction is checked.
 C_RT = [[1.0, 2.0, 3.0],
@@ -225,3 +225,93 @@ def test_evaluation_says_whether_every_task_is_visited_once():
     assert not evaluate(problem, Solution([[0, 1], [1, 2]])).complete  # task 1 twice
     assert not evaluate(problem, Solution([[0, 1, 7], [2]])).complete  # unknown id
     assert not evaluate(problem, Solution([[0, 1, 2]])).complete  # a route missing
+
+
+def solution_text(**changes) -> dict:
+    document = solution_document(small(), Solution([[0, 2], [1]], {"rounds": 3}), solver="x", solve_time_s=0.5)
+    document.update(changes)
+    return document
+
+
+def test_load_solution_reads_back_what_solution_document_writes(tmp_path):
+    path = tmp_path / "solution.json"
+    path.write_text(json.dumps(solution_text()))
+    assert load_solution(path) == Solution([[0, 2], [1]], {"rounds": 3})
+    assert load_solution(path, small()) == Solution([[0, 2], [1]], {"rounds": 3})
+
+
+def test_solution_from_dict_needs_only_format_and_routes():
+    document = {"format": "mrtpp-solution/1", "routes": [[], [2, 0, 1]]}
+    assert solution_from_dict(document, "s.json", small()) == Solution([[], [2, 0, 1]], {})
+
+
+def test_solution_loader_leaves_feasibility_to_evaluate():
+    solution = solution_from_dict(solution_text(routes=[[0, 0], []]), "s.json", small())
+    assert evaluate(small(), solution).violations == ["task 1 is not visited", "task 2 is not visited",
+                                                      "task 0 is visited 2 times"]
+
+
+def without(key: str) -> dict:
+    document = solution_text()
+    del document[key]
+    return document
+
+
+BAD_SOLUTIONS = {
+    "not an object": ([[0, 2], [1]], "expected a JSON object"),
+    "wrong format": (solution_text(format="mrtpp-problem/1"), "format"),
+    "unknown key": (solution_text(colour="red"), "unknown key 'colour'"),
+    "missing routes": (without("routes"), "missing key 'routes'"),
+    "routes not a list": (solution_text(routes={"0": [0]}), "routes:"),
+    "route not a list": (solution_text(routes=[[0, 2], 1]), "routes[1]"),
+    "negative id": (solution_text(routes=[[0, -2], [1]]), "routes[0][1]"),
+    "fractional id": (solution_text(routes=[[0, 2.0], [1]]), "routes[0][1]"),
+    "id as text": (solution_text(routes=[[0, "2"], [1]]), "routes[0][1]"),
+    "boolean id": (solution_text(routes=[[True, 2], [1]]), "routes[0][0]"),
+    "null id": (solution_text(routes=[[0, 2], [None]]), "routes[1][0]"),
+    "nested route": (solution_text(routes=[[[0, 2]], [1]]), "routes[0][0]"),
+    "info not an object": (solution_text(info=[1]), "info"),
+    "negative solve time": (solution_text(solve_time_s=-1.0), "solve_time_s"),
+    "NaN solve time": (solution_text(solve_time_s=math.nan), "solve_time_s"),
+    "feasible as text": (solution_text(feasible="yes"), "feasible"),
+    "distances as text": (solution_text(distances=["321.0", 505.0]), "distances"),
+    "violations not strings": (solution_text(violations=[1]), "violations"),
+    "solver not a string": (solution_text(solver=None), "solver"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SOLUTIONS))
+def test_load_solution_names_file_and_item_in_one_line(tmp_path, case):
+    document, item = BAD_SOLUTIONS[case]
+    path = tmp_path / "solution.json"
+    path.write_text(json.dumps(document))
+    with pytest.raises(InputError) as caught:
+        load_solution(path)
+    message = str(caught.value)
+    assert message.startswith(f"{path}: ") and item in message and "\n" not in message
+
+
+@pytest.mark.parametrize("routes, item", [([[0, 1, 2]], "1 routes for the 2 robots"),
+                                          ([[0, 2], [1], []], "3 routes for the 2 robots"),
+                                          ([[0, 3], [1]], "routes[0][1]: task 3 is not one of the 3 tasks")])
+def test_solution_must_fit_the_problem_it_is_loaded_for(routes, item):
+    document = solution_text(routes=routes)
+    assert solution_from_dict(document, "s.json").routes == routes
+    with pytest.raises(InputError, match=item.replace("[", r"\[").replace("]", r"\]")):
+        solution_from_dict(document, "s.json", small())
+
+
+@pytest.mark.parametrize("text, item", [("{not json", "malformed JSON"), ("", "malformed JSON")])
+def test_load_solution_rejects_malformed_json(tmp_path, text, item):
+    path = tmp_path / "solution.json"
+    path.write_text(text)
+    with pytest.raises(InputError, match=item):
+        load_solution(path)
+
+
+def test_load_solution_reports_unreadable_files(tmp_path):
+    with pytest.raises(InputError, match="cannot read"):
+        load_solution(tmp_path / "absent.json")
+    (tmp_path / "binary.json").write_bytes(b"\xff\xfe{")
+    with pytest.raises(InputError, match="not a text file"):
+        load_solution(tmp_path / "binary.json")
