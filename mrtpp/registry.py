@@ -30,6 +30,7 @@ TASK_SOLVERS: dict[str, str] = {
     "lkh3": "baselines.tasks.lkh3:LKH3Solver",
     "lkh3-minmax": "baselines.tasks.lkh3:LKH3MinMaxSolver",
     "milp-lkh3": "baselines.tasks.milp_lkh3:MILPLKH3Solver",
+    "optimal": "baselines.tasks.optimal:OptimalSolver",
 }
 
 
