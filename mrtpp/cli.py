@@ -208,7 +208,8 @@ def plan(
 ) -> None:
     """Solve one problem with one task solver and evaluate the routes with the one evaluator."""
     from mrtpp import registry
-    from mrtpp.problem import evaluate, load_problem, lower_bound_m, solution_document
+    from mrtpp.bounds import lower_bound_m
+    from mrtpp.problem import evaluate, load_problem, solution_document
 
     cls = registry.task_solver(solver)
     problem = load_problem(problem_file)
@@ -236,12 +237,12 @@ def plan(
         console.print(f"mrtpp: solver '{solver}' failed on {problem.name}: {type(err).__name__}: {err}")
         raise typer.Exit(1)
     solve_time_s = time.perf_counter() - begin
-    document = solution_document(problem, solution, solver=solver, solve_time_s=solve_time_s)
+    bound = lower_bound_m(problem)
+    document = solution_document(problem, solution, solver=solver, solve_time_s=solve_time_s, lower_bound_m=bound)
     evaluation = evaluate(problem, solution)
     if out_file is not None:
         out_file.parent.mkdir(parents=True, exist_ok=True)
         out_file.write_text(json.dumps(document, indent=1))
-    bound = lower_bound_m(problem)
     gap = 100.0 * (evaluation.max_distance_m / bound - 1.0) if bound > 0 else float("nan")
     quality = f"gap {gap:.2f}%" if evaluation.complete else "INCOMPLETE: tasks left out or repeated"
     out.print(f"{solver}{' (' + compat + ')' if compat else ''} on {problem.name}: "
@@ -256,27 +257,51 @@ def plan(
         raise typer.Exit(1)
 
 
+def _check_workers(workers: Optional[int]) -> None:
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers {workers}: needs at least one worker")
+
+
 def _executor(workers: Optional[int], scheduler: Optional[str]):
     from mrtpp.bench.executors import DaskExecutor, LocalExecutor
 
+    _check_workers(workers)
     if scheduler:
         return DaskExecutor(scheduler), workers or os.cpu_count() or 1
     workers = workers or os.cpu_count() or 1
     return LocalExecutor(workers), workers
 
 
-def _run_grid(name: str, config, results_dir: Path, workers: Optional[int], scheduler: Optional[str]) -> None:
-    """Run a grid with progress bars, store rows, rebuild its report, print the end table and summary."""
+def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], scheduler: Optional[str],
+              retry_failed: bool = False) -> None:
+    """Run a grid with progress bars, store rows, rebuild its report, print the end table and summary.
+
+    Everything is validated before the store is opened, so a command that ends with exit 2 writes
+    nothing; the grid is stored under :func:`mrtpp.bench.config.grid_name` (its own tables when its
+    settings differ from the scenario file ``defaults``).
+    """
+    from mrtpp.bench.config import config_to_dict, grid_name, validate_grid
+    from mrtpp.bench.store import CoordinatorLock, ResultsStore
+
+    validate_grid(config)
+    executor, workers = _executor(workers, scheduler)
+    with CoordinatorLock(results_dir), ResultsStore(results_dir) as store:
+        name = store.claim_grid(grid_name(config, defaults), config_to_dict(config), config.identity())
+        if name != config.name:
+            console.print(f"grid '{name}': settings differ from the scenario's defaults, so it has tables of its own")
+        _run_stored_grid(name, config, store, results_dir, executor, workers, retry_failed)
+
+
+def _run_stored_grid(name: str, config, store, results_dir: Path, executor, workers: int,
+                     retry_failed: bool) -> None:
+    """The run itself, on the open store this process coordinates, then the end table and summary."""
     from rich.table import Table
 
-    from mrtpp.bench.config import config_to_dict
     from mrtpp.bench.runner import run_grid
-    from mrtpp.bench.store import ResultsStore
-    from mrtpp.report.build import build_report
+    from mrtpp.best_known import export
+    from mrtpp.report.build import build_report, grid_rows
+    from mrtpp.report.tables import summarise
 
-    executor, workers = _executor(workers, scheduler)
-    with ResultsStore(results_dir) as store:
-        store.save_grid(name, config_to_dict(config))
     with _progress() as bar:
         matrix_task = bar.add_task("cost matrices", total=None)
         run_task = bar.add_task("solves", total=None, visible=False)
@@ -294,25 +319,24 @@ def _run_grid(name: str, config, results_dir: Path, workers: Optional[int], sche
                                                           f"{row['status']}")
 
         try:
-            summary = run_grid(config, results_dir, executor, workers=workers, on_matrix=on_matrix,
-                               on_start=on_start, on_row=on_row)
+            summary = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
+                               store=store, on_matrix=on_matrix, on_start=on_start, on_row=on_row)
         except KeyboardInterrupt:
             console.print("interrupted: every finished run is stored; run the same command again to resume")
             raise typer.Exit(130)
-    with ResultsStore(results_dir) as store:
-        rows = store.rows()
-    written = build_report(name, config, rows, results_dir)
-    from mrtpp.report.build import grid_rows
-    from mrtpp.report.tables import summarise
-
-    table = summarise(grid_rows(config, rows), [e.label for e in config.solvers])
+    rows = store.rows()
+    best = {key: entry.max_distance_m for key, entry in export(results_dir, store.best_known()).items()}
+    written = build_report(name, config, rows, results_dir, best)
+    table = summarise(grid_rows(config, rows), [e.label for e in config.solvers], best_known_m=best)
     view = Table(title=f"{name}: largest route and solve time (mean ± std over trials)")
-    for column in ("instance", "solver", "n", "time (s)", "largest (km)", "LB (km)", "gap %", "fail", "infeas"):
+    for column in ("instance", "solver", "n", "time (s)", "largest (km)", "LB (km)", "gap %", "BK (km)", "gap BK %",
+                   "fail", "infeas"):
         view.add_column(column, justify="right", no_wrap=True)
     for r in table.itertuples():
         view.add_row(r.instance, r.solver, str(r.trials), f"{r.time_s_mean:.3g} ± {r.time_s_std:.2g}",
                      f"{r.dist_km_mean:.2f} ± {r.dist_km_std:.2f}", f"{r.lb_km_mean:.2f}", f"{r.gap_pct_mean:.2f}",
-                     str(r.timeouts + r.crashes), str(r.infeasible))
+                     f"{r.best_known_km:.2f}", f"{r.gap_best_known_pct_mean:.2f}", str(r.timeouts + r.crashes),
+                     str(r.infeasible))
     out.print(view)
     failed = int((table["timeouts"] + table["crashes"]).sum()) if not table.empty else 0
     infeasible = int(table["infeasible"].sum()) if not table.empty else 0
@@ -335,19 +359,28 @@ def bench(
     workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (store, tables, plots)."),
+    retry_failed: bool = typer.Option(False, "--retry-failed", help="Run the grid's stored timeouts and crashes "
+                                      "again, replacing their rows (infeasible results are answers and stay)."),
 ) -> None:
-    """Benchmark one instance spec; defaults from scenarios/bench.toml."""
+    """Benchmark one instance spec; defaults from scenarios/bench.toml.
+
+    Other settings than the defaults (map, planner, limits, budget) make a grid of their own in the same
+    results folder, named after what differs (``bench-T200R50-medium-limit60s``); trials and solvers
+    extend the grid.
+    """
     from dataclasses import replace
 
     from mrtpp.bench.config import Group, load_config, solver_entries, with_overrides
     from mrtpp.scenario import parse_spec
 
     name = parse_spec(spec).name
-    config = load_config("bench")
-    config = replace(config, name=f"bench-{name}", groups=(Group("", (name,)),))
-    config = with_overrides(config, trials=trials, map=map_spec, planner=planner, time_limit_s=time_limit_s,
-                            budget_s=budget_s, solvers=solver_entries(solvers) if solvers else None)
-    _run_grid(config.name, config, results_dir, workers, scheduler)
+    defaults = load_config("bench")
+    defaults = replace(defaults, name=f"bench-{name}", groups=(Group("", (name,)),))
+    config, note = with_overrides(defaults, trials=trials, map=map_spec, planner=planner, time_limit_s=time_limit_s,
+                                  budget_s=budget_s, solvers=solver_entries(solvers) if solvers else None)
+    if note:
+        console.print(note)
+    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed)
 
 
 @app.command()
@@ -362,25 +395,34 @@ def reproduce(
     maps: Optional[list[str]] = typer.Option(None, "--map", help="paths: ENV=MAP replaces a map, e.g. "
                                              "large=../shared/data/paper-large-map.json (repeatable)."),
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder."),
+    retry_failed: bool = typer.Option(False, "--retry-failed", help="Run the grid's stored timeouts and crashes "
+                                      "again, replacing their rows."),
 ) -> None:
     """Reproduce a whole experiment (resumable: finished runs are never redone)."""
     if what == "paths":
         _reproduce_paths(tests, maps or [], results_dir)
         return
-    from mrtpp.bench.config import load_config, with_overrides
+    from mrtpp.bench.config import load_config, validate_grid, with_overrides
     from mrtpp.bench.estimate import estimate_seconds
     from mrtpp.bench.store import ResultsStore
 
-    config = with_overrides(load_config(what), trials=trials, time_limit_s=time_limit_s, budget_s=budget_s)
-    results_dir.mkdir(parents=True, exist_ok=True)
-    with ResultsStore(results_dir) as store:
-        likely_s, worst_s, pending = estimate_seconds(config, store.rows())
+    defaults = load_config(what)
+    config, note = with_overrides(defaults, trials=trials, time_limit_s=time_limit_s, budget_s=budget_s)
+    if note:
+        console.print(note)
+    validate_grid(config)
+    _check_workers(workers)
+    rows = []
+    if (results_dir / "runs.sqlite").exists():
+        with ResultsStore(results_dir) as store:
+            rows = store.rows()
+    likely_s, worst_s, pending = estimate_seconds(config, rows)
     where = "the cluster's workers" if scheduler else f"{workers or os.cpu_count() or 1} local worker(s)"
     parallel = 1 if scheduler else (workers or os.cpu_count() or 1)
     console.print(f"{config.name}: {pending} runs to do; estimated {likely_s / parallel / 3600:.1f} h of solving "
                   f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
                   f" on {where}, plus cost-matrix building")
-    _run_grid(config.name, config, results_dir, workers, scheduler)
+    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed)
 
 
 def _reproduce_paths(tests: Optional[int], maps: list[str], results_dir: Path) -> None:
@@ -414,18 +456,87 @@ def _reproduce_paths(tests: Optional[int], maps: list[str], results_dir: Path) -
 def report(
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder with runs.sqlite."),
 ) -> None:
-    """Rebuild every table and plot from the results store, without rerunning anything."""
+    """Rebuild every table and plot from the results store, without rerunning anything; list its grids."""
     from mrtpp.bench.config import config_from_dict
     from mrtpp.bench.store import ResultsStore
-    from mrtpp.report.build import build_report
+    from mrtpp.best_known import export
+    from mrtpp.report.build import build_report, grid_rows
 
     if not (results_dir / "runs.sqlite").exists():
         raise InputError(f"{results_dir}: no runs.sqlite here; run `mrtpp bench` first")
     with ResultsStore(results_dir) as store:
-        grids, rows = store.grids(), store.rows()
+        grids, rows, stored_best = store.grids(), store.rows(), store.best_known()
+    best = {key: entry.max_distance_m for key, entry in export(results_dir, stored_best).items()}
+    out.print(f"{results_dir / 'runs.sqlite'}: {len(grids)} grid(s), {len(rows)} stored runs, {len(best)} best-known "
+              f"solutions ({results_dir / 'best-known.json'})")
     for name, data in sorted(grids.items()):
-        written = build_report(name, config_from_dict(data), rows, results_dir)
-        out.print(f"{name}: " + ", ".join(str(p) for p in written))
+        config = config_from_dict(data)
+        written = build_report(name, config, rows, results_dir, best)
+        out.print(f"{name}: {len(grid_rows(config, rows))} runs; map {config.map}, {config.planner}, limit "
+                  f"{config.time_limit_s:g} s, budget {config.budget_s:g} s -> " + ", ".join(str(p) for p in written))
+
+
+@store_app.command("upgrade")
+def store_upgrade(
+    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder with runs.sqlite."),
+) -> None:
+    """Convert a results store written by an earlier mrtpp to the current schema, in place."""
+    from mrtpp.bench.store import upgrade_store
+
+    grids, rekeyed = upgrade_store(results_dir)
+    out.print(f"{results_dir / 'runs.sqlite'}: converted {grids} grid(s), {rekeyed} runs re-keyed; "
+              f"`mrtpp report --results {results_dir}` rebuilds their tables")
+
+
+@best_app.command("improve")
+def best_known_improve(
+    spec: str = typer.Argument(..., metavar="SPEC", help="Instance spec such as T200R50 (draws as in mrtpp bench)."),
+    trials: int = typer.Option(1, "--trials", help="Draws 0..N-1 of the spec."),
+    budget_s: float = typer.Option(60.0, "--budget", help="Search budget of every solve (s)."),
+    seeds: int = typer.Option(1, "--seeds", help="Solver seeds per draw and solver."),
+    solvers: Optional[str] = typer.Option(None, "--solvers", help="Anytime solvers (default: lkh3-minmax, "
+                                          "auction-ls, ortools-minmax)."),
+    map_spec: Optional[str] = typer.Option(None, "--map", help="Built-in map name or map file."),
+    planner: Optional[str] = typer.Option(None, "--planner", help="Planner for the cost matrices."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
+    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (store, best-known.json)."),
+) -> None:
+    """Spend long budgets of the strongest anytime solvers to lower the stored best-known solutions."""
+    from dataclasses import replace
+
+    from mrtpp.bench.config import Group, load_config, validate_grid
+    from mrtpp.bench.improve import default_improvers, improve, improvement_config
+    from mrtpp.bench.store import CoordinatorLock, ResultsStore
+    from mrtpp.best_known import export
+    from mrtpp.scenario import parse_spec
+
+    if trials < 1 or seeds < 1 or not budget_s > 0:
+        raise InputError("--trials and --seeds must be at least 1 and --budget positive")
+    name = parse_spec(spec).name
+    base = replace(load_config("bench"), name=f"best-known-{name}", groups=(Group("", (name,)),), trials=trials,
+                   **{k: v for k, v in {"map": map_spec, "planner": planner}.items() if v is not None})
+    config = improvement_config(base, tuple(_csv_list(solvers)) if solvers else default_improvers(), budget_s)
+    validate_grid(config)
+    executor, workers = _executor(workers, None)
+    with CoordinatorLock(results_dir), ResultsStore(results_dir) as store:
+        before = store.best_known()
+        with _progress() as bar:
+            task = bar.add_task("improve", total=None)
+
+            def on_result(instance, solver, seed, largest_m, improved):
+                found = "no feasible answer" if largest_m is None else f"{largest_m:.1f} m"
+                bar.update(task, advance=1, description=f"{instance} {solver} seed {seed}: {found}"
+                                                        f"{' (new best)' if improved else ''}")
+
+            improved = improve(config, store, executor, seeds=seeds, workers=workers, cache_dir=results_dir / "cache",
+                               on_start=lambda count: bar.update(task, total=count), on_result=on_result)
+        merged = export(results_dir, store.best_known())
+    for key, entry in sorted(merged.items(), key=lambda item: item[1].instance):
+        if entry.instance.endswith(tuple(f":{name}-t{trial}" for trial in range(trials))):
+            old = before.get(key)
+            was = f"{old.max_distance_m:.1f} m" if old else "none"
+            out.print(f"{entry.instance}: {entry.max_distance_m:.1f} m by {entry.solver} (was {was})")
+    out.print(f"{improved} best-known solution(s) improved; wrote {results_dir / 'best-known.json'}")
 
 
 @app.command()

@@ -28,7 +28,7 @@ _OPTIONAL_KEYS = ("costs", "map", "expected")
 _COST_KEYS = {"robot_task": "C_rt", "task_task": "C_t", "task_robot": "C_tr"}
 _SOLUTION_REQUIRED_KEYS = ("format", "routes")
 _SOLUTION_RECORDED_KEYS = ("solver", "problem", "distances", "max_distance", "total_distance", "feasible",
-                           "violations", "solve_time_s", "info")
+                           "violations", "solve_time_s", "lower_bound_m", "info")
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
@@ -394,6 +394,10 @@ def _read_json(path: str | Path) -> Any:
         return json.loads(text)
     except json.JSONDecodeError as err:
         raise InputError(f"{path}: malformed JSON at line {err.lineno} column {err.colno}: {err.msg}") from None
+    except RecursionError:
+        raise InputError(f"{path}: malformed JSON (nested too deeply to decode)") from None
+    except ValueError as err:  # an integer of more digits than Python converts
+        raise InputError(f"{path}: malformed JSON ({err})") from None
 
 
 def _per_robot_json(values: np.ndarray, convert) -> Any:
@@ -421,14 +425,17 @@ def _json_number(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
-def solution_document(problem: Problem, solution: Solution, *, solver: str, solve_time_s: float) -> dict:
+def solution_document(problem: Problem, solution: Solution, *, solver: str, solve_time_s: float,
+                      lower_bound_m: float | None = None) -> dict:
     """The ``mrtpp-solution/1`` document: routes and everything :func:`evaluate` recomputes from them.
 
     ``max_distance`` / ``total_distance`` are the largest and summed robot distances in metres;
-    ``solve_time_s`` is the solver call alone. Non-finite distances are written as ``null``.
+    ``solve_time_s`` is the solver call alone; ``lower_bound_m``, when given, the problem's lower bound
+    on the largest route (:func:`mrtpp.bounds.lower_bound_m`). Non-finite distances are written as ``null``.
     """
     evaluation = evaluate(problem, solution)
-    return {
+    bound = {} if lower_bound_m is None else {"lower_bound_m": _json_number(lower_bound_m)}
+    return {**bound,
         "format": SOLUTION_FORMAT, "solver": solver, "problem": problem.name,
         "routes": [[int(task) for task in route] for route in solution.routes],
         "distances": [_json_number(d) for d in evaluation.distances_m],
@@ -453,6 +460,7 @@ _RECORDED_TYPES = {
     "feasible": (lambda v: isinstance(v, bool), "true or false"),
     "violations": (lambda v: isinstance(v, list) and all(isinstance(m, str) for m in v), "a list of strings"),
     "solve_time_s": (lambda v: _is_real(v) and 0 <= v < math.inf, "a finite non-negative time in seconds"),
+    "lower_bound_m": (lambda v: v is None or _is_real(v), "a length or null"),
     "info": (lambda v: isinstance(v, dict), "a JSON object"),
 }
 

@@ -124,13 +124,6 @@ def test_dask_cluster_stores_the_same_routes_as_local(tmp_path):
     assert routes["local"] == routes["dask"] and len(routes["local"]) == 8
 
 
-def test_an_incompatible_store_is_refused(tmp_path):
-    with ResultsStore(tmp_path) as store:
-        store.save_grid("bench-T8R2", {"map": "large", "time_limit_s": 120.0})
-        with pytest.raises(InputError, match="time_limit_s"):
-            store.save_grid("bench-T8R2", {"map": "large", "time_limit_s": 60.0})
-
-
 def test_scenario_files_load():
     for name in ("bench", "smoke"):
         config = load_config(name)

@@ -147,23 +147,69 @@ def test_plan_compat_for_a_solver_without_it(shared_dir, monkeypatch):
                            "--solver", "auction", "--compat", "sideways"), "sideways")
 
 
-@pytest.mark.parametrize("args, needle", [
+@pytest.fixture(scope="module")
+def stored_results(tmp_path_factory):
+    """A results folder holding one small finished bench grid."""
+    folder = tmp_path_factory.mktemp("stored")
+    result = mrtpp("bench", "T6R2", "--trials", "1", "--solvers", "auction", "--results", folder)
+    assert result.returncode == 0, result.stderr
+    return folder
+
+
+def _snapshot(folder) -> dict:
+    return {path.name: path.read_bytes() for path in sorted(folder.iterdir()) if path.is_file()}
+
+
+BAD_BENCH_INPUT = [
     (["bench", "banana"], "banana"),
     (["bench", "T10R2", "--solvers", "magic"], "magic"),
     (["bench", "T10R2", "--trials", "0"], "trials"),
     (["bench", "T10R2", "--budget", "700", "--time-limit", "600"], "budget_s"),
+    (["bench", "T10R2", "--budget", "5", "--time-limit", "5"], "budget_s"),
+    (["bench", "T10R2", "--time-limit", "-1"], "time_limit_s"),
+    (["bench", "T200R50", "--map", "/nonexistent.json"], "/nonexistent.json"),
+    (["bench", "T10R2", "--map", "medium"], "depot_area"),
+    (["bench", "T10R2", "--planner", "teleport"], "teleport"),
+    (["bench", "T100R2"], "max_tasks"),
+    (["bench", "T10R2", "--workers", "0"], "--workers"),
     (["reproduce", "no-such-grid"], "no-such-grid"),
-    (["report", "--results", "/nonexistent/results"], "runs.sqlite"),
-])
-def test_bench_bad_input(args, needle, tmp_path):
-    assert_bad_input(mrtpp(*args, "--results", tmp_path) if args[0] != "report" else mrtpp(*args), needle)
+]
 
 
-def test_bench_refuses_a_store_from_an_incompatible_grid(tmp_path):
-    first = mrtpp("bench", "T6R2", "--trials", "1", "--solvers", "auction", "--time-limit", "60", "--results", tmp_path)
-    assert first.returncode == 0, first.stderr
-    assert_bad_input(mrtpp("bench", "T6R2", "--trials", "1", "--solvers", "auction", "--time-limit", "30",
-                           "--results", tmp_path), "time_limit_s")
+@pytest.mark.parametrize("args, needle", BAD_BENCH_INPUT)
+def test_bench_bad_input_leaves_the_store_as_it_was(args, needle, stored_results, tmp_path):
+    before = _snapshot(stored_results)
+    assert_bad_input(mrtpp(*args, "--results", stored_results), needle)
+    assert _snapshot(stored_results) == before
+
+
+def test_bad_input_creates_no_results_folder(tmp_path):
+    assert_bad_input(mrtpp("bench", "T200R50", "--map", "/nonexistent.json", "--results", tmp_path / "fresh"),
+                     "/nonexistent.json")
+    assert not (tmp_path / "fresh").exists()
+
+
+def test_report_without_a_store():
+    assert_bad_input(mrtpp("report", "--results", "/nonexistent/results"), "runs.sqlite")
+
+
+def test_a_damaged_store_is_one_line(tmp_path):
+    (tmp_path / "runs.sqlite").write_bytes(b"not a database" * 200)
+    for args in (["bench", "T6R2", "--solvers", "auction"], ["report"]):
+        assert_bad_input(mrtpp(*args, "--results", tmp_path), "runs.sqlite", "not a readable mrtpp results store")
+    assert (tmp_path / "runs.sqlite").read_bytes() == b"not a database" * 200
+
+
+def test_other_settings_make_a_grid_of_their_own(stored_results):
+    first_table = (stored_results / "bench-T6R2.csv").read_bytes()
+    result = mrtpp("bench", "T6R2", "--trials", "1", "--solvers", "auction", "--time-limit", "5",
+                   "--results", stored_results)
+    assert result.returncode == 0, result.stderr
+    assert "fitted under the 5 s limit: 4 s" in result.stderr
+    assert (stored_results / "bench-T6R2-limit5s.csv").exists()
+    assert (stored_results / "bench-T6R2.csv").read_bytes() == first_table
+    listed = mrtpp("report", "--results", stored_results)
+    assert listed.returncode == 0 and "bench-T6R2:" in listed.stdout and "bench-T6R2-limit5s:" in listed.stdout
 
 
 def test_mrtpp_solvers_plugs_in_a_solver(tmp_path):

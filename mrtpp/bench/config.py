@@ -3,6 +3,10 @@
 A grid is the map, the planner that builds the cost matrices, the problem parameters (Section V-B: 15
 tasks and 15 km per robot, discount 0.95, bids in km), the failure limit and its penalty (600 s, 30 km),
 the anytime search budget of the min-max baselines, the solvers and the instance groups.
+
+A grid's identity is its name plus every setting that changes results (:data:`IDENTITY_FIELDS`, the map
+by its content); trials, solvers and instances only extend a grid. :func:`grid_name` gives a grid run
+with other settings than its scenario file a name of its own, so its tables never overwrite another's.
 """
 
 from __future__ import annotations
@@ -13,11 +17,25 @@ import tomllib
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
+from functools import lru_cache
+
 from mrtpp import registry
 from mrtpp.errors import InputError
-from mrtpp.scenario import parse_spec
+from mrtpp.maps import load_map, map_to_dict
+from mrtpp.scenario import derive_seed, draw_instance, parse_spec
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+BUDGET_SHARE_OF_LIMIT = 0.8  # a budget not given on the command line is fitted to at most this share of the limit
+IDENTITY_FIELDS = ("map", "planner", "robot_radius_m", "time_limit_s", "budget_s", "penalty_m", "max_tasks",
+                   "max_distance_m", "discount", "distance_unit_m")
+
+
+@lru_cache(maxsize=32)
+def map_digest(spec: str) -> str:
+    """Content hash of the map ``spec`` names (geometry and areas, not its name or file path)."""
+    geometry = map_to_dict(load_map(spec))
+    geometry.pop("name", None)
+    return hashlib.sha256(json.dumps(geometry, sort_keys=True, default=float).encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -65,13 +83,24 @@ class BenchConfig:
         return settings
 
     def config_hash(self, entry: SolverEntry) -> str:
-        """Hash of everything that can change a run's outcome besides the instance and trial."""
+        """Hash of everything that can change a run's outcome besides the instance and trial.
+
+        The map enters by its content, so two files with the same name never share rows, and the same
+        geometry under another path does.
+        """
         blob = json.dumps({
-            "solver": entry.name, "settings": self.solver_settings(entry), "map": self.map,
+            "solver": entry.name, "settings": self.solver_settings(entry), "map": map_digest(self.map),
             "planner": self.planner, "radius": self.robot_radius_m, "limit": self.time_limit_s,
-            "max_tasks": self.max_tasks, "max_distance": self.max_distance_m,
+            "penalty": self.penalty_m, "max_tasks": self.max_tasks, "max_distance": self.max_distance_m,
             "discount": self.discount, "unit": self.distance_unit_m,
         }, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def identity(self) -> str:
+        """Digest of the grid's name and every setting that changes results (:data:`IDENTITY_FIELDS`)."""
+        values = {key: getattr(self, key) for key in IDENTITY_FIELDS}
+        values["map"] = map_digest(self.map)
+        blob = json.dumps({"name": self.name, **values}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -126,8 +155,17 @@ def _solver(path: Path, data: dict) -> SolverEntry:
 def _checked(config: BenchConfig, source) -> BenchConfig:
     if config.trials < 1:
         raise InputError(f"{source}: trials must be at least 1")
-    if config.time_limit_s <= 0 or config.budget_s <= 0:
+    if not (config.time_limit_s > 0 and config.budget_s > 0):
         raise InputError(f"{source}: time_limit_s and budget_s must be positive")
+    for key in ("robot_radius_m", "penalty_m", "max_distance_m", "distance_unit_m"):
+        if not getattr(config, key) > 0:
+            raise InputError(f"{source}: {key} must be positive, got {getattr(config, key)!r}")
+    if not config.grace_s >= 0:
+        raise InputError(f"{source}: grace_s must not be negative, got {config.grace_s!r}")
+    if config.max_tasks < 1:
+        raise InputError(f"{source}: max_tasks must be at least 1, got {config.max_tasks!r}")
+    if not 0 < config.discount < 1:
+        raise InputError(f"{source}: discount must lie in (0, 1), got {config.discount!r}")
     if config.budget_s >= config.time_limit_s:
         raise InputError(f"{source}: budget_s ({config.budget_s:g} s) must stay below the failure limit "
                          f"time_limit_s ({config.time_limit_s:g} s)")
@@ -145,10 +183,77 @@ def solver_entries(text: str) -> tuple[SolverEntry, ...]:
     return tuple(SolverEntry(name, name) for name in names)
 
 
-def with_overrides(config: BenchConfig, **overrides) -> BenchConfig:
-    """A copy of ``config`` with the command-line options that were given (``None`` = keep)."""
+def fitted_budget_s(budget_s: float, time_limit_s: float) -> float:
+    """``budget_s``, lowered to :data:`BUDGET_SHARE_OF_LIMIT` of the limit if it would not fit under it."""
+    return min(budget_s, BUDGET_SHARE_OF_LIMIT * time_limit_s)
+
+
+def with_overrides(config: BenchConfig, **overrides) -> tuple[BenchConfig, str | None]:
+    """A copy of ``config`` with the command-line options that were given (``None`` = keep).
+
+    A budget that was not given is fitted under the limit (:func:`fitted_budget_s`); the second value
+    is then one line telling the user so (else ``None``). A budget given at or over the limit stays an
+    error.
+    """
     given = {key: value for key, value in overrides.items() if value is not None}
-    return _checked(replace(config, **given), "command line")
+    note = None
+    if "budget_s" not in given:
+        limit_s = given.get("time_limit_s", config.time_limit_s)
+        fitted = fitted_budget_s(config.budget_s, limit_s)
+        if fitted != config.budget_s:
+            given["budget_s"] = fitted
+            note = (f"search budget of the anytime solvers fitted under the {limit_s:g} s limit: {fitted:g} s "
+                    f"(the scenario's {config.budget_s:g} s would not fit; give --budget to choose)")
+    return _checked(replace(config, **given), "command line"), note
+
+
+def grid_name(config: BenchConfig, defaults: BenchConfig) -> str:
+    """``config.name`` plus a readable token for every identity setting that differs from ``defaults``.
+
+    ``defaults`` is the scenario file the grid came from; the same settings give the same name. For
+    example ``bench-T200R50`` run with ``--map medium --time-limit 60`` is ``bench-T200R50-medium-limit60s``.
+    A budget is named only when it differs from the one its limit implies (:func:`fitted_budget_s`).
+    """
+    tokens = []
+    if map_digest(config.map) != map_digest(defaults.map):
+        tokens.append(Path(config.map).stem if config.map.endswith(".json") else config.map)
+    implied_budget_s = fitted_budget_s(defaults.budget_s, config.time_limit_s)
+    named = [("planner", "{}", 1.0), ("robot_radius_m", "r{:g}m", 1.0), ("time_limit_s", "limit{:g}s", 1.0),
+             ("penalty_m", "penalty{:g}km", 1000.0), ("max_tasks", "cap{}", 1), ("max_distance_m", "dmax{:g}km", 1000.0),
+             ("discount", "discount{:g}", 1.0), ("distance_unit_m", "unit{:g}m", 1.0)]
+    for key, template, per_unit in named:
+        value = getattr(config, key)
+        if value != getattr(defaults, key):
+            tokens.append(template.format(value if per_unit == 1 else value / per_unit))
+    if config.budget_s != implied_budget_s:
+        tokens.append(f"budget{config.budget_s:g}s")
+    return "-".join([config.name, *tokens])
+
+
+def validate_grid(config: BenchConfig) -> None:
+    """Check everything a grid needs before anything is written: map, planner, solvers, instances.
+
+    The largest instance's first trial is drawn, so a map that cannot hold the grid's instances (no depot
+    area, too crowded) fails here rather than after the store was opened.
+
+    Raises
+    ------
+    InputError
+        The map cannot be read or cannot hold an instance (no depot area, too crowded), a planner or
+        solver is unknown, or an instance needs more tasks than its robots may take
+        (``robots * max_tasks < tasks``).
+    """
+    pmap = load_map(config.map)
+    registry.path_planner(config.planner)
+    for entry in config.solvers:
+        registry.task_solver(entry.name)
+    specs = [parse_spec(spec) for group in config.groups for spec in group.instances]
+    for spec in specs:
+        if spec.n_robots * config.max_tasks < spec.n_tasks:
+            raise InputError(f"{spec.name}: {spec.n_robots} robots x max_tasks {config.max_tasks} cannot take "
+                             f"{spec.n_tasks} tasks")
+    largest = max(specs, key=lambda spec: (spec.n_tasks + spec.n_robots, spec.n_tasks))
+    draw_instance(pmap, largest, derive_seed(pmap.name, largest.name, 0), robot_radius_m=config.robot_radius_m)
 
 
 def config_to_dict(config: BenchConfig) -> dict:

@@ -10,6 +10,7 @@ with its real distances. Rows are written by this (coordinating) process only, e
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import time
@@ -21,10 +22,12 @@ from typing import Callable
 
 from mrtpp.bench.config import BenchConfig, SolverEntry
 from mrtpp.bench.isolation import SolveOutcome
-from mrtpp.bench.store import ResultsStore
+from mrtpp.bench.store import CoordinatorLock, ResultsStore
+from mrtpp.best_known import BestKnown, problem_digest
+from mrtpp.bounds import lower_bound_m
 from mrtpp.costs import build_cost_matrices
 from mrtpp.maps import load_map
-from mrtpp.problem import Problem, Solution, evaluate, lower_bound_m
+from mrtpp.problem import Problem, Solution, evaluate
 from mrtpp.scenario import derive_seed, draw_instance
 
 _PACKAGES = ("mrtpp", "numpy", "numba", "scipy", "shapely", "ortools", "elkai", "highspy", "gurobipy")
@@ -44,10 +47,17 @@ class Job:
     problem: Problem
     matrix_time_s: float
     lower_bound_m: float
+    problem_hash: str
+    instance_label: str
 
     @property
     def key(self) -> tuple:
         return (self.instance, self.trial, self.entry.label, self.config_hash)
+
+
+def solver_label(entry: SolverEntry, settings: dict) -> str:
+    """``label`` with its settings, e.g. ``lkh3-minmax {"budget_s": 10.0}`` (who found a best-known)."""
+    return f"{entry.label} {json.dumps(settings, sort_keys=True)}" if settings else entry.label
 
 
 def versions() -> dict:
@@ -111,9 +121,11 @@ def pending_jobs(
                     max_tasks=config.max_tasks, max_distance=config.max_distance_m, discount=config.discount,
                     distance_unit=config.distance_unit_m, map=pmap.name)
                 bound = lower_bound_m(problem)
+                digest = problem_digest(problem)
+                label = f"{pmap.name}:{config.planner}:{problem.name}"
                 for entry in missing:
                     jobs.append(Job(group.name, spec, trial, seed, entry, settings[entry.label],
-                                    hashes[entry.label], problem, matrices.build_time_s, bound))
+                                    hashes[entry.label], problem, matrices.build_time_s, bound, digest, label))
     return jobs
 
 
@@ -127,6 +139,7 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
     row = {
         "instance": job.instance, "trial": job.trial, "solver": job.entry.label, "config_hash": job.config_hash,
         "grp": job.group, "map": config.map, "planner": config.planner, "seed": job.seed,
+        "problem_hash": job.problem_hash,
         "matrix_time_s": job.matrix_time_s, "lower_bound_m": job.lower_bound_m,
         "time_limit_s": config.time_limit_s, "budget_s": config.budget_s,
         "penalty_m": config.penalty_m, "info": outcome.info, "error": outcome.error,
@@ -168,32 +181,43 @@ def run_grid(
     executor,
     *,
     workers: int,
+    redo_failed: bool = False,
+    store: ResultsStore | None = None,
     on_matrix: Callable[[str, int, int, int], None] | None = None,
     on_start: Callable[[int], None] | None = None,
     on_row: Callable[[dict], None] | None = None,
 ) -> RunSummary:
     """Run every job of ``config`` that is not yet in ``<results_dir>/runs.sqlite``.
 
-    ``executor`` is a :class:`mrtpp.bench.executors.LocalExecutor` or ``DaskExecutor``; ``on_start`` gets
-    the number of pending runs, ``on_row`` every stored row as soon as it is committed.
+    ``executor`` is a :class:`mrtpp.bench.executors.LocalExecutor` or ``DaskExecutor``; ``redo_failed``
+    runs the stored timeouts and crashes again, replacing their rows; ``store`` is the caller's open store,
+    opened under its :class:`~mrtpp.bench.store.CoordinatorLock` (else this call takes the lock and opens
+    the store itself); ``on_start`` gets the number of pending runs, ``on_row`` every stored row as soon as
+    it is committed.
     """
+    if store is None:
+        with CoordinatorLock(results_dir), ResultsStore(results_dir) as own:
+            return run_grid(config, results_dir, executor, workers=workers, redo_failed=redo_failed, store=own,
+                            on_matrix=on_matrix, on_start=on_start, on_row=on_row)
     begin = time.perf_counter()
     results_dir = Path(results_dir)
-    with ResultsStore(results_dir) as store:
-        done = store.done_keys()
-        total = sum(len(g.instances) for g in config.groups) * config.trials * len(config.solvers)
-        jobs = pending_jobs(config, done, cache_dir=results_dir / "cache", workers=workers, on_matrix=on_matrix)
-        if on_start:
-            on_start(len(jobs))
-        failures = 0
+    done = store.done_keys(redo_failed=redo_failed)
+    total = sum(len(g.instances) for g in config.groups) * config.trials * len(config.solvers)
+    jobs = pending_jobs(config, done, cache_dir=results_dir / "cache", workers=workers, on_matrix=on_matrix)
+    if on_start:
+        on_start(len(jobs))
+    failures = 0
 
-        def finished(job: Job, outcome: SolveOutcome) -> None:
-            nonlocal failures
-            row = make_row(job, outcome, config)
-            store.add(row)
-            failures += row["status"] != "ok"
-            if on_row:
-                on_row(row)
+    def finished(job: Job, outcome: SolveOutcome) -> None:
+        nonlocal failures
+        row = make_row(job, outcome, config)
+        store.add(row)
+        if row["status"] == "ok":
+            store.offer_best(BestKnown(job.problem_hash, job.instance_label, row["max_distance_m"], row["routes"],
+                                       solver_label(job.entry, job.settings), row["finished_at"]))
+        failures += row["status"] != "ok"
+        if on_row:
+            on_row(row)
 
-        executor.run(jobs, config, finished)
+    executor.run(jobs, config, finished)
     return RunSummary(len(jobs), total - len(jobs), failures, time.perf_counter() - begin)

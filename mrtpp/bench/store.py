@@ -1,19 +1,31 @@
 """The results store: one SQLite row per finished run, committed as soon as the run ends.
 
-Only the coordinating process writes (workers return rows), so there is no write contention; WAL mode
-lets ``mrtpp report`` read while a benchmark is running. A row is identified by
+Only the coordinating process writes (workers return rows), and only one coordinator at a time: it holds
+an exclusive lock on ``runs.sqlite.lock`` (:class:`CoordinatorLock`, taken before the database is opened),
+and a second one is refused with one line without touching the database. WAL mode lets ``mrtpp report`` read while a benchmark is running. A row is identified by
 ``(instance, trial, solver, config_hash)``; re-running a grid skips every identified row, so an
 interrupted run resumes with nothing lost and nothing run twice.
+
+Grids are stored by name with their configuration and identity digest
+(:meth:`mrtpp.bench.config.BenchConfig.identity`). The schema version is SQLite's ``user_version``; a
+store of schema 0 (mrtpp before grid identities) is converted by ``mrtpp store upgrade``
+(:func:`upgrade_store`), a file that is not a store, or a newer one, is an :class:`InputError`.
 """
 
 from __future__ import annotations
 
+import fcntl
+import hashlib
 import json
+import os
 import sqlite3
 from pathlib import Path
 
+from mrtpp.best_known import BestKnown
 from mrtpp.errors import InputError
 
+SCHEMA_VERSION = 1
+FAILED_STATUSES = ("timeout", "crashed")  # runs `--retry-failed` redoes; infeasible results are answers
 COLUMNS = {
     "instance": "TEXT NOT NULL",
     "trial": "INTEGER NOT NULL",
@@ -23,6 +35,7 @@ COLUMNS = {
     "map": "TEXT",
     "planner": "TEXT",
     "seed": "INTEGER",
+    "problem_hash": "TEXT",
     "status": "TEXT NOT NULL",
     "solve_time_s": "REAL",
     "matrix_time_s": "REAL",
@@ -42,44 +55,126 @@ COLUMNS = {
 }
 KEY = ("instance", "trial", "solver", "config_hash")
 JSON_COLUMNS = ("violations", "routes", "info", "versions", "machine")
+_GRIDS = "CREATE TABLE IF NOT EXISTS grids (name TEXT PRIMARY KEY, config TEXT NOT NULL, identity TEXT NOT NULL)"
+_BEST = ("CREATE TABLE IF NOT EXISTS best_known (problem_hash TEXT PRIMARY KEY, instance TEXT NOT NULL, "
+         "max_distance_m REAL NOT NULL, routes TEXT NOT NULL, solver TEXT NOT NULL, found_at TEXT NOT NULL)")
+
+
+def _connect(path: Path) -> tuple[sqlite3.Connection, int, set[str]]:
+    """Open ``path`` and check it page by page; return the connection, its schema version and its tables."""
+    try:
+        db = sqlite3.connect(path, timeout=30.0)
+        check = db.execute("PRAGMA quick_check(1)").fetchone()[0]
+        if check != "ok":
+            raise sqlite3.DatabaseError(check)
+        version = db.execute("PRAGMA user_version").fetchone()[0]
+        tables = {name for (name,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    except sqlite3.DatabaseError as err:
+        raise InputError(f"{path}: not a readable mrtpp results store ({err}); move it away or use another "
+                         "--results folder") from None
+    return db, version, tables
+
+
+class CoordinatorLock:
+    """The exclusive right to write ``<results>/runs.sqlite``: a ``flock`` on ``runs.sqlite.lock``.
+
+    Held while the context is open; the kernel releases it if the process dies, so a killed run never
+    leaves a stale lock. The file names the holder's process id for the refusal message.
+
+    Raises
+    ------
+    InputError
+        On entry, when another coordinator (an ``mrtpp bench`` or ``reproduce`` on the same folder) holds it.
+    """
+
+    def __init__(self, results_dir: str | Path) -> None:
+        self.path = Path(results_dir) / "runs.sqlite.lock"
+        self._handle = None
+
+    def __enter__(self) -> "CoordinatorLock":
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        handle = open(self.path, "a+")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "another process"
+            handle.close()
+            raise InputError(f"{self.path.with_suffix('')}: in use by another mrtpp run ({holder}); wait for it to "
+                             "finish or use another --results folder") from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"pid {os.getpid()}")
+        handle.flush()
+        self._handle = handle
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._handle.close()
+        self._handle = None
 
 
 class ResultsStore:
-    """``<results>/runs.sqlite``, table ``runs``."""
+    """``<results>/runs.sqlite``: tables ``runs`` and ``grids``; created on first use.
+
+    Raises
+    ------
+    InputError
+        The file is not an SQLite database, is of an older schema (names ``mrtpp store upgrade``) or a
+        newer one, or lacks a column this version writes.
+    """
 
     def __init__(self, results_dir: str | Path) -> None:
         self.path = Path(results_dir) / "runs.sqlite"
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._db = sqlite3.connect(self.path)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        columns = ", ".join(f"{name} {kind}" for name, kind in COLUMNS.items())
-        self._db.execute(f"CREATE TABLE IF NOT EXISTS runs ({columns}, PRIMARY KEY ({', '.join(KEY)}))")
-        self._db.execute("CREATE TABLE IF NOT EXISTS grids (name TEXT PRIMARY KEY, config TEXT NOT NULL)")
-        self._db.commit()
-        present = {record[1] for record in self._db.execute("PRAGMA table_info(runs)")}
+        if self.path.exists():
+            self._db, version, tables = _connect(self.path)
+            if tables and version < SCHEMA_VERSION:
+                self._db.close()
+                raise InputError(f"{self.path}: store of an earlier mrtpp (schema {version}); convert it with "
+                                 f"`mrtpp store upgrade --results {self.path.parent}`")
+            if version > SCHEMA_VERSION:
+                self._db.close()
+                raise InputError(f"{self.path}: store of a newer mrtpp (schema {version}, this one reads "
+                                 f"{SCHEMA_VERSION}); upgrade mrtpp or use another --results folder")
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._db, _, tables = _connect(self.path)
+        try:
+            self._db.execute("PRAGMA journal_mode=WAL")
+            if not tables:
+                columns = ", ".join(f"{name} {kind}" for name, kind in COLUMNS.items())
+                self._db.execute(f"CREATE TABLE runs ({columns}, PRIMARY KEY ({', '.join(KEY)}))")
+                self._db.execute(_GRIDS)
+                self._db.execute(_BEST)
+                self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+                self._db.commit()
+            present = {record[1] for record in self._db.execute("PRAGMA table_info(runs)")}
+        except sqlite3.OperationalError as err:
+            self._db.close()
+            raise InputError(f"{self.path}: cannot open the store ({err})") from None
         missing = sorted(set(COLUMNS) - present)
         if missing:
+            self._db.close()
             raise InputError(f"{self.path}: store from an incompatible mrtpp version (no column '{missing[0]}'); "
                              "use another --results folder")
 
-    def save_grid(self, name: str, config: dict) -> None:
-        """Remember the grid ``name`` (its full configuration) so reports can be rebuilt from the store.
+    def claim_grid(self, name: str, config: dict, identity: str) -> str:
+        """Store grid ``name`` with its configuration; return the name it is stored under.
 
-        A grid of the same name stored with other settings (map, planner, limits, problem parameters) is an
-        :class:`InputError`: its rows would not compare. More trials or other solvers are fine.
+        A grid of that name with another identity (other settings, or another map under the same file
+        name) is left alone: this one becomes ``<name>-<identity[:6]>``. More trials, solvers or
+        instances only extend a grid.
         """
-        known = self.grids().get(name)
-        if known is not None:
-            for key in sorted(set(known) | set(config)):
-                if key not in ("trials", "solvers", "groups") and known.get(key) != config.get(key):
-                    raise InputError(
-                        f"{self.path}: holds grid '{name}' with {key} = {known.get(key)!r}, not "
-                        f"{config.get(key)!r}; use another --results folder or the same settings")
-        self._db.execute("INSERT OR REPLACE INTO grids (name, config) VALUES (?, ?)", (name, json.dumps(config)))
+        known = self._db.execute("SELECT identity FROM grids WHERE name = ?", (name,)).fetchone()
+        if known is not None and known[0] != identity:
+            name = f"{name}-{identity[:6]}"
+        self._db.execute("INSERT OR REPLACE INTO grids (name, config, identity) VALUES (?, ?, ?)",
+                         (name, json.dumps(config), identity))
         self._db.commit()
+        return name
 
     def grids(self) -> dict[str, dict]:
-        """Every remembered grid, by name."""
+        """Every remembered grid's configuration, by name."""
         return {name: json.loads(config) for name, config in self._db.execute("SELECT name, config FROM grids")}
 
     def close(self) -> None:
@@ -91,12 +186,16 @@ class ResultsStore:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def done_keys(self) -> set[tuple]:
-        """Keys of every stored run."""
-        return set(self._db.execute(f"SELECT {', '.join(KEY)} FROM runs"))
+    def done_keys(self, *, redo_failed: bool = False) -> set[tuple]:
+        """Keys of every stored run; with ``redo_failed``, without the timeouts and crashes."""
+        query = f"SELECT {', '.join(KEY)} FROM runs"
+        if redo_failed:
+            query += f" WHERE status NOT IN ({', '.join('?' for _ in FAILED_STATUSES)})"
+            return set(self._db.execute(query, FAILED_STATUSES))
+        return set(self._db.execute(query))
 
     def add(self, row: dict) -> None:
-        """Insert one finished run and commit at once."""
+        """Insert one finished run (replacing a stored run of the same key) and commit at once."""
         values = {name: row.get(name) for name in COLUMNS}
         for name in JSON_COLUMNS:
             if values[name] is not None and not isinstance(values[name], str):
@@ -105,6 +204,25 @@ class ResultsStore:
         marks = ", ".join("?" for _ in values)
         self._db.execute(f"INSERT OR REPLACE INTO runs ({names}) VALUES ({marks})", tuple(values.values()))
         self._db.commit()
+
+    def offer_best(self, entry: BestKnown) -> bool:
+        """Keep ``entry`` as its instance's best-known solution if it beats the stored one; say whether."""
+        known = self._db.execute("SELECT max_distance_m FROM best_known WHERE problem_hash = ?",
+                                 (entry.problem_hash,)).fetchone()
+        if known is not None and not entry.max_distance_m < known[0]:
+            return False
+        self._db.execute("INSERT OR REPLACE INTO best_known VALUES (?, ?, ?, ?, ?, ?)",
+                         (entry.problem_hash, entry.instance, entry.max_distance_m, json.dumps(entry.routes),
+                          entry.solver, entry.found_at))
+        self._db.commit()
+        return True
+
+    def best_known(self) -> dict[str, BestKnown]:
+        """Every stored best-known solution, by problem hash."""
+        cursor = self._db.execute("SELECT problem_hash, instance, max_distance_m, routes, solver, found_at "
+                                  "FROM best_known")
+        return {key: BestKnown(key, instance, dist, json.loads(routes), solver, found)
+                for key, instance, dist, routes, solver, found in cursor}
 
     def rows(self) -> list[dict]:
         """Every stored run as a dict, JSON columns decoded."""
@@ -117,3 +235,53 @@ class ResultsStore:
                     row[name] = json.loads(row[name])
             out.append(row)
         return out
+
+
+def _schema0_config_hash(config, entry) -> str:
+    """The row key hash of schema 0: the map by its spec string, no penalty (read by :func:`upgrade_store`)."""
+    blob = json.dumps({
+        "solver": entry.name, "settings": config.solver_settings(entry), "map": config.map,
+        "planner": config.planner, "radius": config.robot_radius_m, "limit": config.time_limit_s,
+        "max_tasks": config.max_tasks, "max_distance": config.max_distance_m,
+        "discount": config.discount, "unit": config.distance_unit_m,
+    }, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def upgrade_store(results_dir: str | Path) -> tuple[int, int]:
+    """Convert a schema-0 store in place to :data:`SCHEMA_VERSION`; return (grids, rows re-keyed).
+
+    Every stored grid gets its identity, and the rows of its solvers the current ``config_hash`` (which
+    names the map by content and includes the penalty). Rows of no stored grid keep their key and are
+    simply never selected by a report. Converted rows carry no problem hash, so they are not offered as
+    best-known solutions (``mrtpp best-known improve`` finds new ones for their instances).
+
+    Raises
+    ------
+    InputError
+        No store, not a database, already current, or a grid whose map cannot be read any more.
+    """
+    from mrtpp.bench.config import config_from_dict
+
+    path = Path(results_dir) / "runs.sqlite"
+    if not path.exists():
+        raise InputError(f"{path}: no store here")
+    db, version, tables = _connect(path)
+    with db:
+        if version >= SCHEMA_VERSION or "grids" not in tables:
+            raise InputError(f"{path}: already schema {max(version, SCHEMA_VERSION)}; nothing to convert")
+        grids = list(db.execute("SELECT name, config FROM grids"))
+        rekeyed = 0
+        db.execute("ALTER TABLE grids ADD COLUMN identity TEXT NOT NULL DEFAULT ''")
+        db.execute("ALTER TABLE runs ADD COLUMN problem_hash TEXT")
+        db.execute(_BEST)
+        for name, text in grids:
+            config = config_from_dict(json.loads(text))
+            for entry in config.solvers:
+                cursor = db.execute("UPDATE OR REPLACE runs SET config_hash = ? WHERE config_hash = ? AND solver = ?",
+                                    (config.config_hash(entry), _schema0_config_hash(config, entry), entry.label))
+                rekeyed += cursor.rowcount
+            db.execute("UPDATE grids SET identity = ? WHERE name = ?", (config.identity(), name))
+        db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+    db.close()
+    return len(grids), rekeyed

@@ -38,12 +38,16 @@ def provenance(config: BenchConfig, rows: list[dict]) -> str:
     return "\n\n".join(lines) + "\n"
 
 
-def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: str | Path) -> list[Path]:
-    """Write ``<name>.csv``, ``<name>.md`` and ``<name>.png`` under ``results_dir``; return the paths."""
+def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: str | Path,
+                 best_known_m: dict[str, float] | None = None) -> list[Path]:
+    """Write ``<name>.csv``, ``<name>.md`` and ``<name>.png`` under ``results_dir``; return the paths.
+
+    ``best_known_m`` maps problem hashes to best-known largest routes (metres) for the gap columns.
+    """
     results_dir = Path(results_dir)
     mine = grid_rows(config, rows)
     instances = [spec for group in config.groups for spec in group.instances]
-    table = summarise(mine, [entry.label for entry in config.solvers], instances)
+    table = summarise(mine, [entry.label for entry in config.solvers], instances, best_known_m)
     written = list(write_tables(table, results_dir / name, provenance(config, mine)))
     if not table.empty:
         written.append(plot_groups(table, results_dir / f"{name}.png"))

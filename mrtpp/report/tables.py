@@ -4,8 +4,12 @@ Rules of the paper (Section V-B): a run past its limit, or one that crashed, cou
 penalty distance (stored that way by the runner). Infeasible runs keep their real distances when they
 visit every task once (else the penalty), are counted in their own column and flagged in the markdown
 next to the distance they contribute to; bold marks the best among solvers with no such run.
-The lower bound is ``max_j min_i (C_rt[i, j] + C_tr[j, i])`` per instance; the gap is the largest route
-over that bound, in percent, averaged over the trials.
+The lower bound is :func:`mrtpp.bounds.lower_bound_m` per instance (valid on non-metric matrices); the
+gap is the largest route over that bound, in percent, averaged over the trials. The best-known is the
+least feasible largest route ever stored for the same instance (:mod:`mrtpp.best_known`);
+``best_known_km`` is its mean over the trials and ``gap_best_known_pct_mean`` the mean gap to it over the
+runs that are not infeasible (an infeasible run may undercut every feasible one, so it has no such gap).
+Both gaps are of feasible answers against valid references, so neither is ever negative.
 """
 
 from __future__ import annotations
@@ -16,7 +20,8 @@ import numpy as np
 import pandas as pd
 
 COLUMNS = ["group", "instance", "solver", "trials", "time_s_mean", "time_s_std", "dist_km_mean",
-           "dist_km_std", "lb_km_mean", "gap_pct_mean", "timeouts", "crashes", "infeasible"]
+           "dist_km_std", "lb_km_mean", "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "timeouts",
+           "crashes", "infeasible"]
 
 
 def _spec_order(instance: str) -> tuple[int, int]:
@@ -25,12 +30,20 @@ def _spec_order(instance: str) -> tuple[int, int]:
 
 
 def summarise(rows: list[dict], solver_order: list[str] | None = None,
-              instance_order: list[str] | None = None) -> pd.DataFrame:
-    """One line per (group, instance, solver): means and standard deviations over the trials."""
+              instance_order: list[str] | None = None, best_known_m: dict[str, float] | None = None) -> pd.DataFrame:
+    """One line per (group, instance, solver): means and standard deviations over the trials.
+
+    ``best_known_m`` maps a problem hash to its best-known largest route in metres.
+    """
     if not rows:
         return pd.DataFrame(columns=COLUMNS)
     frame = pd.DataFrame(rows)
     frame["gap_pct"] = 100.0 * (frame["max_distance_m"] / frame["lower_bound_m"] - 1.0)
+    known = best_known_m or {}
+    hashes = frame["problem_hash"] if "problem_hash" in frame else pd.Series([None] * len(frame))
+    frame["best_m"] = [known.get(key, np.nan) for key in hashes]
+    answered = frame["status"] != "infeasible"
+    frame["gap_best_pct"] = np.where(answered, 100.0 * (frame["max_distance_m"] / frame["best_m"] - 1.0), np.nan)
     grouped = frame.groupby(["grp", "instance", "solver"], sort=False)
     table = pd.DataFrame({
         "trials": grouped.size(),
@@ -40,6 +53,8 @@ def summarise(rows: list[dict], solver_order: list[str] | None = None,
         "dist_km_std": grouped["max_distance_m"].std(ddof=0) / 1000.0,
         "lb_km_mean": grouped["lower_bound_m"].mean() / 1000.0,
         "gap_pct_mean": grouped["gap_pct"].mean(),
+        "best_known_km": grouped["best_m"].mean() / 1000.0,
+        "gap_best_known_pct_mean": grouped["gap_best_pct"].mean(),
         "timeouts": grouped["status"].apply(lambda s: int((s == "timeout").sum())),
         "crashes": grouped["status"].apply(lambda s: int((s == "crashed").sum())),
         "infeasible": grouped["status"].apply(lambda s: int((s == "infeasible").sum())),
@@ -51,6 +66,11 @@ def summarise(rows: list[dict], solver_order: list[str] | None = None,
     table["_g"] = table["group"].map({name: k for k, name in enumerate(dict.fromkeys(frame["grp"]))})
     table = table.sort_values(["_g", "_i", "_s"]).drop(columns=["_s", "_i", "_g"])
     return table[COLUMNS].reset_index(drop=True)
+
+
+def _number(value: float, digits: int) -> str:
+    """``value`` with ``digits`` decimals, or an en dash when unknown (NaN)."""
+    return "–" if pd.isna(value) else f"{value:.{digits}f}"
 
 
 def _cell(mean: float, std: float, bold: bool, digits: int | None) -> str:
@@ -71,7 +91,7 @@ def to_markdown(table: pd.DataFrame) -> str:
     solvers = list(dict.fromkeys(table["solver"]))
     head = ["Group", "Instance"] + [f"{s} time [s]" for s in solvers] + [f"{s} dist [km]" for s in solvers]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    gaps_head = ["Instance", "LB [km]"] + [f"{s} gap [%]" for s in solvers]
+    gaps_head = ["Instance", "LB [km]", "Best known [km]"] + [f"{s} gap LB / BK [%]" for s in solvers]
     gaps = ["| " + " | ".join(gaps_head) + " |", "|" + "---|" * len(gaps_head)]
     for (group, instance), part in table.groupby(["group", "instance"], sort=False):
         part = part.set_index("solver")
@@ -96,20 +116,24 @@ def to_markdown(table: pd.DataFrame) -> str:
                 marks += f" ⏱{int(r.timeouts + r.crashes)}"
             dists.append(_cell(r.dist_km_mean, r.dist_km_std, eligible and np.isclose(r.dist_km_mean, best_dist), 2)
                          + marks)
-            gap_cells.append(f"{r.gap_pct_mean:.2f}")
+            gap_cells.append(f"{r.gap_pct_mean:.2f} / {_number(r.gap_best_known_pct_mean, 2)}")
         lines.append("| " + " | ".join([group, instance] + times + dists) + " |")
-        gaps.append("| " + " | ".join([instance, f"{part['lb_km_mean'].iloc[0]:.2f}"] + gap_cells) + " |")
-    long = ["| Instance | Solver | Time [s] | Largest route [km] | Gap to LB [%] | Infeasible | Timeouts + crashes |",
-            "|---|---|---|---|---|---|---|"]
+        gaps.append("| " + " | ".join([instance, f"{part['lb_km_mean'].iloc[0]:.2f}",
+                                       _number(part["best_known_km"].iloc[0], 2)] + gap_cells) + " |")
+    long = ["| Instance | Solver | Time [s] | Largest route [km] | Gap to LB [%] | Gap to best-known [%] | Infeasible "
+            "| Timeouts + crashes |", "|---|---|---|---|---|---|---|---|"]
     for r in table.itertuples():
         long.append(f"| {r.instance} | {r.solver} | {r.time_s_mean:.3g} ± {r.time_s_std:.2g} | "
-                    f"{r.dist_km_mean:.2f} ± {r.dist_km_std:.2f} | {r.gap_pct_mean:.2f} | {r.infeasible} | "
-                    f"{r.timeouts + r.crashes} |")
+                    f"{r.dist_km_mean:.2f} ± {r.dist_km_std:.2f} | {r.gap_pct_mean:.2f} | "
+                    f"{_number(r.gap_best_known_pct_mean, 2)} | {r.infeasible} | {r.timeouts + r.crashes} |")
     legend = ("\nBold: best mean per instance among solvers with every run feasible. †n: n runs infeasible "
               "(kept with their real distance when every task is visited once, else scored as the penalty "
               "distance). ⏱n: n runs timed out or crashed (scored as the time limit and the penalty distance).\n")
-    return ("\n".join(lines) + "\n" + legend + "\n" + "\n".join(gaps) + "\n\nOne line per solver and instance "
-            "(lower bound LB as above):\n\n" + "\n".join(long) + "\n")
+    gaps_legend = ("\nLB: the lower bound (valid on non-metric matrices); BK: the best-known solution, the least "
+                   "feasible largest route stored for the same draws. Gaps are means over the trials; the gap to BK "
+                   "leaves out infeasible runs.\n")
+    return ("\n".join(lines) + "\n" + legend + "\n" + "\n".join(gaps) + "\n" + gaps_legend + "\nOne line per "
+            "solver and instance:\n\n" + "\n".join(long) + "\n")
 
 
 def write_tables(table: pd.DataFrame, stem: str | Path, footer: str = "") -> tuple[Path, Path]:

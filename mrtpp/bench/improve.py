@@ -1,0 +1,74 @@
+"""``mrtpp best-known improve``: spend long budgets of the strongest anytime solvers on stored draws.
+
+Each draw of the spec (the same seeds, matrices and limits as ``mrtpp bench``, so the same problem
+hashes) goes to every improver with several solver seeds, each solve isolated and timed as in a
+benchmark; every feasible answer is offered to the store's best-known table
+(:meth:`mrtpp.bench.store.ResultsStore.offer_best`). Nothing is written to the runs table: these are
+searches for references, not measurements.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Callable
+
+from mrtpp import registry
+from mrtpp.bench.config import BenchConfig, SolverEntry
+from mrtpp.bench.runner import make_row, pending_jobs, solver_label
+from mrtpp.bench.store import ResultsStore
+from mrtpp.best_known import BestKnown
+from mrtpp.errors import InputError
+
+IMPROVERS = ("lkh3-minmax", "auction-ls", "ortools-minmax")  # the strongest anytime searches, when registered
+
+
+def default_improvers() -> tuple[str, ...]:
+    """The registered solvers of :data:`IMPROVERS`."""
+    return tuple(name for name in IMPROVERS if name in registry.TASK_SOLVERS)
+
+
+def improvement_config(config: BenchConfig, solvers: tuple[str, ...], budget_s: float) -> BenchConfig:
+    """``config`` with the improvers, their budget and a failure limit that leaves the budget room.
+
+    Raises
+    ------
+    InputError
+        A solver is not an anytime search (it has no budget to spend).
+    """
+    for name in solvers:
+        if not getattr(registry.task_solver(name), "anytime", False):
+            raise InputError(f"solver '{name}' is not an anytime search; best-known improve runs budgeted searches")
+    return replace(config, solvers=tuple(SolverEntry(name, name) for name in solvers), budget_s=budget_s,
+                   time_limit_s=max(budget_s * 1.5, budget_s + 10.0))
+
+
+def improve(config: BenchConfig, store: ResultsStore, executor, *, seeds: int, workers: int,
+            cache_dir: Path | None, on_start: Callable[[int], None] | None = None,
+            on_result: Callable[[str, str, int, float | None, bool], None] | None = None) -> int:
+    """Run every improver on every draw with solver seeds ``0..seeds-1``; return how many bests improved.
+
+    ``on_result(instance, solver, seed, largest_m or None, improved)`` follows every finished solve.
+    """
+    draws = pending_jobs(config, set(), cache_dir=cache_dir, workers=workers)
+    # The isolated solve takes the job's trial as the solver seed: one job per (draw, solver, seed).
+    jobs = [replace(job, trial=seed) for job in draws for seed in range(seeds)]
+    if on_start:
+        on_start(len(jobs))
+    improved = 0
+
+    def finished(job, outcome) -> None:
+        nonlocal improved
+        row = make_row(job, outcome, config)
+        better = False
+        if row["status"] == "ok":
+            label = f"{solver_label(job.entry, job.settings)} seed {job.trial}"
+            better = store.offer_best(BestKnown(job.problem_hash, job.instance_label, row["max_distance_m"],
+                                                row["routes"], label, row["finished_at"]))
+            improved += better
+        if on_result:
+            largest_m = row["max_distance_m"] if row["status"] == "ok" else None
+            on_result(job.instance_label, job.entry.label, job.trial, largest_m, better)
+
+    executor.run(jobs, config, finished)
+    return improved
