@@ -17,11 +17,13 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from mrtpp.errors import InputError
+from mrtpp.neural.cli import neural_astar_app
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Multi-robot task and path planning benchmarks (OVS + memory-aware auction).")
 maps_app = typer.Typer(no_args_is_help=True, help="Built-in maps: list, draw, generate.")
 app.add_typer(maps_app, name="maps")
+app.add_typer(neural_astar_app, name="neural-astar")
 console = Console(stderr=True, soft_wrap=True)
 out = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160)
 
@@ -149,7 +151,11 @@ def paths(
     planners: str = typer.Option("ovs,exact", "--planners", help="Comma-separated planner names."),
     out_file: Path = typer.Option(Path("paths.csv"), "--out", help="CSV file to write."),
 ) -> None:
-    """Plan every case of a path-cases file with each planner; one CSV row per case and planner."""
+    """Plan every case of a path-cases file with each planner; one CSV row per case and planner.
+
+    ``expansions`` is the number of nodes a node search (``astar``, ``jps``, ``neural-astar``) expanded,
+    empty for the other planners.
+    """
     from mrtpp import registry
     from mrtpp.maps import load_map
     from mrtpp.planning.cases import load_path_cases
@@ -171,12 +177,14 @@ def paths(
                 path = planner.plan(start, goal)
                 time_ms = 1000.0 * (time.perf_counter() - begin)
                 ok = path is not None
+                expansions = getattr(planner, "last_expansions", None)
                 rows.append({
                     "case": index, "planner": name,
                     "length_m": f"{path.length_m:.3f}" if ok else "",
                     "time_ms": f"{time_ms:.4f}", "waypoints": len(path.points) if ok else 0,
                     "collision_free": checker.path_collision_free(path.points) if ok else "",
                     "status": "ok" if ok else "failed",
+                    "expansions": "" if expansions is None else expansions,
                 })
                 bar.advance(task)
     out_file.parent.mkdir(parents=True, exist_ok=True)

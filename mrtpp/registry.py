@@ -19,6 +19,7 @@ PATH_PLANNERS: dict[str, str] = {
     "astar": "baselines.paths.astar:AStarPlanner",
     "jps": "baselines.paths.jps:JPSPlanner",
     "rrtstar": "baselines.paths.rrt_star:RRTStarPlanner",
+    "neural-astar": "baselines.paths.neural_astar:NeuralAStarPlanner",
 }
 
 TASK_SOLVERS: dict[str, str] = {

@@ -29,7 +29,7 @@ from baselines.paths.grid import (
 
 @njit(cache=True)
 def astar_step(budget, free, nx, ny, state, g, parent, seen, closed, heap, heap_f, heap_h, pos):
-    """Expand cells until ``budget`` neighbour cells were examined (8 per expansion).
+    """Expand cells until ``budget`` neighbour cells were examined (8 per expansion, counted in ``state[5]``).
 
     Returns RUNNING, FOUND (goal popped) or EXHAUSTED (queue empty).
     """
@@ -45,6 +45,7 @@ def astar_step(budget, free, nx, ny, state, g, parent, seen, closed, heap, heap_
         closed[cur] = stamp
         examined += 8
         state[4] += 8
+        state[5] += 1
         row = cur // nx
         col = cur % nx
         g_cur = g[cur]

@@ -261,8 +261,8 @@ class GridSearch:
     """A resumable best-first search over an :class:`OccupancyGridModel`'s flat ``free`` array.
 
     Subclasses (A*, JPS) provide ``_step(budget) -> RUNNING | FOUND | EXHAUSTED``, which expands nodes
-    until about ``budget`` cells of work were done and leaves each node's predecessor in ``parent``
-    and its path length in cells in ``g``. State arrays are
+    until about ``budget`` cells of work were done, counts them in ``state[5]`` (:attr:`expansions`)
+    and leaves each node's predecessor in ``parent`` and its path length in cells in ``g``. State arrays are
     allocated once per grid; a query stamp marks which entries belong to the current query, so nothing
     is cleared between queries.
 
@@ -286,8 +286,8 @@ class GridSearch:
         self.heap_f = np.zeros(n)
         self.heap_h = np.zeros(n)
         self.pos = np.full(n, -1, dtype=np.int32)
-        # state: query stamp, heap size, start, goal, work counter
-        self.state = np.zeros(5, dtype=np.int64)
+        # state: query stamp, heap size, start, goal, work counter, expansions
+        self.state = np.zeros(6, dtype=np.int64)
 
     def _new_query(self, start: int, goal: int) -> None:
         if self.state[0] >= np.iinfo(np.int32).max - 1:
@@ -300,6 +300,7 @@ class GridSearch:
         self.state[2] = start
         self.state[3] = goal
         self.state[4] = 0
+        self.state[5] = 0
 
     def search(self, start: int, goal: int, deadline_s: float = math.inf):
         """Shortest cell path from ``start`` to ``goal`` (flat indices of free cells).
@@ -333,6 +334,11 @@ class GridSearch:
         """Cells of work the last search did (8 per A* expansion, JPS: cells its jumps scanned)."""
         return int(self.state[4])
 
+    @property
+    def expansions(self) -> int:
+        """Nodes the last search expanded (popped and not the goal: cells for A*, jump points for JPS)."""
+        return int(self.state[5])
+
     def _step(self, budget: int) -> int:
         raise NotImplementedError
 
@@ -353,6 +359,11 @@ class GridPlanner:
     robot_radius_m : robot disc radius in metres.
     resolution_m : grid cell side in metres; default :func:`default_resolution_m`.
     time_limit_ms : per-query limit; a query past it returns None (the paper's failure rule).
+
+    Attributes
+    ----------
+    last_expansions : nodes the last query's search expanded (None when no search ran), for the
+        ``expansions`` column of ``mrtpp paths``.
     """
 
     name = "grid"
@@ -372,6 +383,7 @@ class GridPlanner:
         self.grid = OccupancyGridModel(pmap, self.model, resolution_m)
         self.searcher = self.search_class(self.grid.free, self.grid.nx, self.grid.ny)
         self.time_limit_ms = float(time_limit_ms)
+        self.last_expansions: int | None = None
         self.params = {"robot_radius_m": float(robot_radius_m), "resolution_m": float(resolution_m),
                        "time_limit_ms": self.time_limit_ms}
 
@@ -381,13 +393,16 @@ class GridPlanner:
         ``nodes`` are flat cell indices from the start's cell to the goal's cell (see
         :meth:`GridSearch.search`); ``cost_cells`` is the octile length in cells.
         """
+        self.last_expansions = None
         if not (self.model.point_free(start) and self.model.point_free(goal)):
             return None
         s = self.grid.attach(start, self.model)
         g = self.grid.attach(goal, self.model)
         if s < 0 or g < 0:
             return None
-        return self.searcher.search(s, g, deadline_s)
+        result = self.searcher.search(s, g, deadline_s)
+        self.last_expansions = self.searcher.expansions
+        return result
 
     def plan(self, start: Sequence[float], goal: Sequence[float]) -> Path | None:
         """Plan one path; None when start or goal is not free, no path exists or the time limit passed.

@@ -163,6 +163,7 @@ def jps_step(budget, free, nx, ny, state, g, parent, seen, closed, heap, heap_f,
         if cur == goal:
             return FOUND
         closed[cur] = stamp
+        state[5] += 1
         row = cur // nx
         col = cur % nx
         n_dirs = _directions(free, nx, ny, cur, parent[cur], dirs)

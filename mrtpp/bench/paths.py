@@ -13,12 +13,18 @@ settings are unchanged):
 
 - ``<env>-cases.json``: the pairs as a ``mrtpp-path-cases/1`` file (``mrtpp paths --cases`` reads it),
   each case with its optimum length ``optimum_m``;
-- ``<env>-<planner>.csv``: one row per case: ``case, time_ms, length_m, status, collision_free``
-  (status ``ok``, ``failed`` or ``timeout``; ``collision_free`` 1 or 0, empty without a path);
+- ``<env>-<planner>.csv``: one row per case: ``case, time_ms, length_m, status, collision_free,
+  expansions`` (status ``ok``, ``failed`` or ``timeout``; ``collision_free`` 1 or 0, empty without a
+  path; ``expansions`` the nodes a node search expanded, empty for planners without one);
 - ``<env>.json``: the hashes of the settings the files above were made with.
 
 From those, ``<results>/paths.csv`` (one row per map and planner), ``paths.md`` (next to the paper's
-Fig. 3 values) and ``paths.png`` (Fig. 3-style bars).
+Fig. 3 values, with the machine and versions it ran on) and ``paths.png`` (Fig. 3-style bars).
+
+Search effort against A* (the Neural A* paper's metrics): for a planner with expansions, on the queries
+both it and ``astar`` solved, ``exp_reduction_pct`` is the mean of ``max(0, 1 - expansions /
+astar expansions)`` and ``no_longer_pct`` the share of paths at most :data:`LENGTH_TOLERANCE_M` longer
+than A*'s (after the shared smoothing).
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ import time
 import tomllib
 import zlib
 from dataclasses import dataclass, field, replace
+from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
@@ -47,8 +54,14 @@ from mrtpp.planning.collision import CollisionModel
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 
 SUMMARY_COLUMNS = ["env", "planner", "tests", "time_ms_mean", "time_ms_median", "length_m_mean",
-                   "failures", "over_optimum_pct_mean", "over_optimum_pct_max", "collisions"]
-RAW_COLUMNS = ["case", "time_ms", "length_m", "status", "collision_free"]
+                   "failures", "over_optimum_pct_mean", "over_optimum_pct_max", "collisions",
+                   "expansions_mean", "exp_reduction_pct", "no_longer_pct"]
+RAW_COLUMNS = ["case", "time_ms", "length_m", "status", "collision_free", "expansions"]
+RAW_VERSION = 2
+"""Version of the raw-table layout, part of every planner's settings hash (2: ``expansions`` added)."""
+
+LENGTH_TOLERANCE_M = 1e-6
+"""How much longer than A*'s a path may be and still count as no longer."""
 
 PAPER_FIG3: dict[tuple[str, str], tuple[float, float]] = {
     ("small", "ovs"): (3.04, 34.36), ("medium", "ovs"): (9.52, 156.39), ("large", "ovs"): (8.17, 2769.39),
@@ -57,6 +70,8 @@ PAPER_FIG3: dict[tuple[str, str], tuple[float, float]] = {
     ("large", "rrtstar"): (57.51, 3185.62),
     ("small", "astar"): (112.96, 32.23), ("medium", "astar"): (457.95, 150.84),
     ("large", "astar"): (1257.77, 2774.93),
+    ("small", "neural-astar"): (17.08, 34.95), ("medium", "neural-astar"): (31.06, 170.29),
+    ("large", "neural-astar"): (1499.99, 3499.99),
 }
 """The paper's Fig. 3: (mean time [ms], mean length [m]) per (map, planner), 1,000 tests each."""
 
@@ -83,7 +98,7 @@ class PathsConfig:
 
     name: str
     maps: tuple[MapEntry, ...]
-    planners: tuple[str, ...] = ("ovs", "exact", "astar", "jps", "rrtstar")
+    planners: tuple[str, ...] = ("ovs", "exact", "astar", "jps", "rrtstar", "neural-astar")
     tests: int = 1000
     seed: int = 0
     time_limit_ms: float = 1499.99
@@ -256,10 +271,12 @@ def _run_planner(name: str, kwargs: dict, pmap, starts, goals, checker, time_lim
             status = "timeout"
         else:
             status = "failed" if path is None else "ok"
+        expansions = getattr(planner, "last_expansions", None)
         rows.append({
             "case": case, "time_ms": time_ms,
             "length_m": path.length_m if path is not None else np.nan, "status": status,
             "collision_free": int(checker.path_collision_free(path.points)) if path is not None else np.nan,
+            "expansions": expansions if expansions is not None else np.nan,
         })
         if progress is not None:
             progress(label, case + 1, len(starts))
@@ -294,7 +311,7 @@ def _run_env(entry: MapEntry, config: PathsConfig, tests: int, out_dir: Path,
     for name in config.planners:
         kwargs = _planner_kwargs(name, entry, config)
         planner_hash = _digest({"pairs": pairs_hash, "planner": name, "kwargs": kwargs,
-                                "limit": config.time_limit_ms})
+                                "limit": config.time_limit_ms, "raw": RAW_VERSION})
         raw_path = out_dir / f"{entry.env}-{name}.csv"
         label = f"{entry.env}/{name}"
         if meta["planners"].get(name) == planner_hash and raw_path.exists():
@@ -340,7 +357,7 @@ def run_paths_experiment(config: PathsConfig, results_dir: str | os.PathLike, te
     out_dir.mkdir(parents=True, exist_ok=True)
     raw = {entry.env: _run_env(entry, config, tests, out_dir, progress) for entry in config.maps}
     table = summarise_paths(raw, config.penalty_m)
-    write_paths_report(table, results_dir)
+    write_paths_report(table, results_dir, config)
     return table
 
 
@@ -353,11 +370,14 @@ def summarise_paths(raw: dict[str, dict[str, pd.DataFrame]], penalty_m: float) -
 
     ``length_m_mean`` scores every failed or timed-out query as ``penalty_m``; the over-optimum
     percentages are over the successful queries with a positive optimum; ``collisions`` counts returned
-    paths the shapely audit rejects.
+    paths the shapely audit rejects; ``expansions_mean`` is over the queries whose search ran, and
+    ``exp_reduction_pct`` and ``no_longer_pct`` compare with ``astar`` (module docstring).
     """
     rows = []
     for env, planners in raw.items():
         for name, table in planners.items():
+            expansions = table["expansions"].to_numpy(dtype=np.float64) if "expansions" in table else None
+            reduction, no_longer = _against_astar(table, planners.get("astar"), name)
             ok = (table["status"] == "ok").to_numpy()
             lengths = table["length_m"].to_numpy(dtype=np.float64)
             scored = np.where(ok, lengths, penalty_m)
@@ -373,18 +393,41 @@ def summarise_paths(raw: dict[str, dict[str, pd.DataFrame]], penalty_m: float) -
                 "over_optimum_pct_mean": float(over.mean()) if len(over) else np.nan,
                 "over_optimum_pct_max": float(over.max()) if len(over) else np.nan,
                 "collisions": int((table["collision_free"] == 0).sum()),
+                "expansions_mean": (float(np.nanmean(expansions))
+                                    if expansions is not None and np.isfinite(expansions).any() else np.nan),
+                "exp_reduction_pct": reduction, "no_longer_pct": no_longer,
             })
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
 
 
-def paths_markdown(table: pd.DataFrame) -> str:
-    """Markdown: per map, every planner's figures next to the paper's Fig. 3 values."""
+def _against_astar(table: pd.DataFrame, astar: pd.DataFrame | None, name: str) -> tuple[float, float]:
+    """(mean expansion reduction %, share of paths no longer %) against ``astar``, NaN if not comparable."""
+    if astar is None or name == "astar" or "expansions" not in table or "expansions" not in astar:
+        return np.nan, np.nan
+    mine = table["expansions"].to_numpy(dtype=np.float64)
+    theirs = astar["expansions"].to_numpy(dtype=np.float64)
+    both = ((table["status"] == "ok") & (astar["status"] == "ok")).to_numpy()
+    both = both & np.isfinite(mine) & (theirs > 0)
+    if not both.any():
+        return np.nan, np.nan
+    reduction = np.maximum(0.0, 1.0 - mine[both] / theirs[both])
+    lengths = table["length_m"].to_numpy(dtype=np.float64)[both]
+    no_longer = lengths <= astar["length_m"].to_numpy(dtype=np.float64)[both] + LENGTH_TOLERANCE_M
+    return 100.0 * float(reduction.mean()), 100.0 * float(no_longer.mean())
+
+
+def paths_markdown(table: pd.DataFrame, footer: list[str] | None = None) -> str:
+    """Markdown: per map, every planner's figures next to the paper's Fig. 3 values; ``footer`` lines last."""
     lines = ["# Path planners (Fig. 3, Section V-A)", "",
              "Failures (no path or slower than the limit) count as the penalty length. "
              "Over-optimum is relative to `exact` (the visibility-graph optimum), over successful "
-             "queries. Paper values: Fig. 3 of the paper (its own maps and machine).", ""]
+             "queries. Expansions: nodes a node search expanded (cells; jump points for `jps`); "
+             "against A*, over the queries both solved: the mean reduction of expansions, max(0, 1 - "
+             "expansions / A*'s), and the share of paths no longer than A*'s (the Neural A* paper's Exp "
+             "and Opt). Paper values: Fig. 3 of the paper (its own maps and machine).", ""]
     head = ["planner", "time ms mean", "time ms median", "length m mean", "failures",
-            "over opt % mean", "over opt % max", "collisions", "paper time ms", "paper length m"]
+            "over opt % mean", "over opt % max", "collisions", "expansions mean", "exp. reduction vs A* %",
+            "no longer than A* %", "paper time ms", "paper length m"]
     for env, part in table.groupby("env", sort=False):
         lines += [f"## {env} ({int(part['tests'].iloc[0])} tests)", "",
                   "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -400,16 +443,22 @@ def paths_markdown(table: pd.DataFrame) -> str:
                 f"{row.time_ms_median:.3f}",
                 f"**{length_text}**" if row.length_m_mean == best_length else length_text,
                 str(row.failures), f"{row.over_optimum_pct_mean:.2f}", f"{row.over_optimum_pct_max:.2f}",
-                str(row.collisions),
+                str(row.collisions), _number(row.expansions_mean, "{:.0f}"),
+                _number(row.exp_reduction_pct, "{:.1f}"), _number(row.no_longer_pct, "{:.1f}"),
                 f"{paper[0]:.2f}" if paper else "", f"{paper[1]:.2f}" if paper else "",
             ]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines + (footer or []))
+
+
+def _number(value: float, fmt: str) -> str:
+    return fmt.format(value) if np.isfinite(value) else ""
 
 
 def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
-    """Fig. 3 style: per map, mean time (log scale) and mean length per planner, paper values hatched."""
+    """Fig. 3 style: per map, mean time (log scale) and mean length per planner, paper values hatched;
+    a third row with the mean expansions of the node searches (log scale), when any planner has them."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -418,7 +467,9 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
     envs = list(dict.fromkeys(table["env"]))
     planners = list(dict.fromkeys(table["planner"]))
     colours = dict(zip(planners, plt.get_cmap("tab10")(np.arange(len(planners)))))
-    fig, axes = plt.subplots(2, len(envs), figsize=(4.2 * len(envs), 7), squeeze=False)
+    searches = [p for p in planners if np.isfinite(table.loc[table["planner"] == p, "expansions_mean"]).any()]
+    n_rows = 3 if searches else 2
+    fig, axes = plt.subplots(n_rows, len(envs), figsize=(4.6 * len(envs), 3.5 * n_rows), squeeze=False)
     width = 0.4
     for column, env in enumerate(envs):
         part = table[table["env"] == env].set_index("planner")
@@ -438,6 +489,19 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
             if row == 0:
                 ax.set_yscale("log")
                 ax.set_title(f"{env} ({int(part['tests'].iloc[0])} tests)")
+        if searches:
+            ax = axes[2, column]
+            values = [part["expansions_mean"].get(p, np.nan) for p in searches]
+            bars = ax.bar(np.arange(len(searches)), values, 0.6, color=[colours[p] for p in searches])
+            for bar, p in zip(bars, searches):
+                reduction = part["exp_reduction_pct"].get(p, np.nan)
+                if np.isfinite(reduction):
+                    ax.annotate(f"-{reduction:.0f}% vs A*", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
+                                ha="center", va="bottom", fontsize=8)
+            ax.set_xticks(np.arange(len(searches)), searches, rotation=30)
+            ax.set_yscale("log")
+            ax.set_ylabel("mean expansions (ours)")
+            ax.grid(axis="y", alpha=0.3)
         if column == 0:
             axes[0, 0].legend(fontsize=8)
     fig.tight_layout()
@@ -447,12 +511,36 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
     return out_png
 
 
-def write_paths_report(table: pd.DataFrame, results_dir: str | os.PathLike) -> list[Path]:
-    """Write ``paths.csv``, ``paths.md`` and ``paths.png`` into ``results_dir``; return their paths."""
+def report_footer(config: PathsConfig, tests: int, results_dir: str | os.PathLike) -> list[str]:
+    """Markdown lines: the command that reproduces the run, the machine and the package versions."""
+    from mrtpp.bench.runner import machine, versions
+
+    maps = " ".join(f"--map {entry.env}={entry.map}" for entry in config.maps)
+    host = machine()
+    found = versions()
+    for name in ("torch", "threadpoolctl"):
+        try:
+            found[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return ["", f"Command: `mrtpp reproduce paths --tests {tests} {maps} --results {results_dir}`.", "",
+            f"Machine: {host['processor']}, {host['cpus']} cores ({host['system']} {host['machine']}).", "",
+            "Versions: " + ", ".join(f"{k} {v}" for k, v in sorted(found.items())) + ".", ""]
+
+
+def write_paths_report(table: pd.DataFrame, results_dir: str | os.PathLike,
+                       config: PathsConfig | None = None) -> list[Path]:
+    """Write ``paths.csv``, ``paths.md`` and ``paths.png`` into ``results_dir``; return their paths.
+
+    With ``config``, ``paths.md`` ends with the reproducing command, the machine and the versions.
+    """
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
     csv_path = results_dir / "paths.csv"
     md_path = results_dir / "paths.md"
     table.to_csv(csv_path, index=False, float_format="%.4f")
-    md_path.write_text(paths_markdown(table))
+    footer = None
+    if config is not None:
+        footer = report_footer(config, int(table["tests"].max()), results_dir)
+    md_path.write_text(paths_markdown(table, footer))
     return [csv_path, md_path, plot_paths(table, results_dir / "paths.png")]

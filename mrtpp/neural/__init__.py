@@ -1,0 +1,11 @@
+"""Neural A* (Yonetani et al., ICML 2021; the paper's reference [40]) without a deep-learning framework.
+
+The paper's Fig. 3 compares Neural A* with the other path planners. This package holds what the
+planner (:mod:`baselines.paths.neural_astar`) needs besides the grid search:
+
+- :mod:`mrtpp.neural.checkpoint`: reads a PyTorch checkpoint's tensors without running pickled code;
+- :mod:`mrtpp.neural.weights`: the project's ``.npz`` weights format (convert, load, check);
+- :mod:`mrtpp.neural.encoder`: the authors' CNN cost encoder in NumPy, whole map or any window;
+- :mod:`mrtpp.neural.train`: training on crops of our maps (needs the optional ``neural`` extra, PyTorch);
+- ``data/``: the authors' converted weights, their licence and a NOTICE of provenance, and ours.
+"""
