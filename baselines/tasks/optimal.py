@@ -3,22 +3,25 @@
 Every robot ``k`` has its own graph: node 0 its depot, node ``j + 1`` task ``j``; arc costs
 ``C_rt[k, j]`` out of the depot, ``C_t`` between tasks and ``C_tr[j, k]`` back (any non-negative
 matrices, asymmetric and non-metric alike). Variables: ``x[k, a, b]`` (robot ``k`` drives arc ``a -> b``,
-binary), ``y[k, j]`` (robot ``k`` serves task ``j``, binary), a single-commodity flow ``f[k, a, b] >= 0``
-(tasks still to be served on the way), the route lengths ``L[k]`` and ``z``:
+binary), ``y[k, j]`` (robot ``k`` serves task ``j``, binary), one flow commodity per robot and task,
+``g[k, m, a, b] in [0, 1]`` (robot ``k``'s way from its depot to task ``m``), the route lengths ``L[k]``
+and ``z``:
 
     minimise z  subject to  sum_k y[k, j] = 1                                  every task j
                             sum_a x[k, a, j] = sum_b x[k, j, b] = y[k, j]         every robot k, task j
                             sum_b x[k, 0, b] = sum_a x[k, a, 0] <= 1              every robot k
                             sum_j y[k, j] <= max_tasks[k]
-                            sum_b f[k, 0, b] = sum_j y[k, j],
-                            sum_a f[k, a, j] - sum_b f[k, j, b] = y[k, j]          (no subtours)
-                            x[k, a, b] <= f[k, a, b] <= (Q_k - [a is a task]) x[k, a, b], f into the depot 0
+                            net outflow of g[k, m] = y[k, m] at the depot, -y[k, m] at task m, else 0
+                            g[k, m, a, b] <= x[k, a, b]                           (no subtours)
                             L[k] = sum c[k, a, b] x[k, a, b] <= max_distance[k],   L[k] <= z
-                            L[k] >= rt[k, j] y[k, j],   z >= lower_bound_m(problem)
+                            L[k] >= rt[k, j] y[k, j],   z >= sum_k rt[k, j] y[k, j],
+                            z >= lower_bound_m(problem)
 
-with ``Q_k = min(max_tasks[k], T)`` and ``rt`` the closed round trips of :mod:`mrtpp.bounds` (a robot
-serving ``j`` travels at least ``rt[k, j]``, so these rows and the bound on ``z`` are valid cuts, not
-restrictions). The heuristic start (the ``auction`` solver's routes, when feasible) is passed to the
+with ``rt`` the closed round trips of :mod:`mrtpp.bounds` (a robot serving ``j`` travels at least
+``rt[k, j]``, so these rows and the bound on ``z`` are valid cuts, not restrictions). The
+multi-commodity flow is the compact form of the subtour-elimination constraints: its LP relaxation is
+as strong as all of them (a single-commodity flow was measured too: on the T10R2 draw below it had not
+proven the optimum at 40 s, where this model proved it in 27 s). The heuristic start (the ``auction`` solver's routes, when feasible) is passed to the
 MILP as its first incumbent and also prunes the model before it is built: an arc ``a -> b`` of robot
 ``k`` is left out when every route through it (at least ``out[k, a] + c[k, a, b] + back[b, k]`` in the
 closure) is longer than the start's largest route or the robot's ``max_distance``; the start itself
@@ -89,6 +92,8 @@ class _Model:
     robot: np.ndarray
     tail: np.ndarray
     head: np.ndarray
+    flow_arc: np.ndarray
+    flow_commodity: np.ndarray
     n_robots: int
     n_tasks: int
 
@@ -119,10 +124,18 @@ def _model(problem: Problem, upper_m: float, lower_m: float) -> _Model:
     robot, tail, head, arc_cost, round_trip = _arcs(problem, upper_m)
     E = len(robot)
     cap = np.minimum(problem.max_tasks, T).astype(np.float64)
-    x, f = np.arange(E), E + np.arange(E)
-    y = 2 * E + np.arange(R * T).reshape(R, T)
-    L = 2 * E + R * T + np.arange(R)
-    z = 2 * E + R * T + R
+    into, outof = head > 0, tail > 0
+    task_of_head, task_of_tail = head - 1, tail - 1
+    served = np.zeros((R, T), dtype=bool)  # a task some kept arc enters
+    served[robot[into], task_of_head[into]] = True
+    # one commodity per task m, from the depot to m, on arcs not into the depot nor out of m
+    pairs = into[:, None] & (tail[:, None] != np.arange(T)[None] + 1) & served[robot]
+    flow_arc, flow_commodity = np.nonzero(pairs)
+    F = len(flow_arc)
+    x, f = np.arange(E), E + np.arange(F)
+    y = E + F + np.arange(R * T).reshape(R, T)
+    L = E + F + R * T + np.arange(R)
+    z = E + F + R * T + R
     n_cols = z + 1
     rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (row offsets, cols, values) per block
     lbs: list[np.ndarray] = []
@@ -135,8 +148,6 @@ def _model(problem: Problem, upper_m: float, lower_m: float) -> _Model:
         ubs.append(np.asarray(ub, dtype=np.float64))
 
     ones_T, ones_RT = np.ones(T), np.ones(R * T)
-    task_of_head, task_of_tail = head - 1, tail - 1
-    into, outof = head > 0, tail > 0
     # every task served once
     block(np.tile(np.arange(T), R), y.ravel(), ones_RT, ones_T, ones_T)
     # in-degree and out-degree equal y
@@ -149,24 +160,24 @@ def _model(problem: Problem, upper_m: float, lower_m: float) -> _Model:
     block(robot[~outof], x[~outof], np.ones((~outof).sum()), np.full(R, -np.inf), np.ones(R))
     # capacity
     block(np.repeat(np.arange(R), T), y.ravel(), ones_RT, np.full(R, -np.inf), cap)
-    # flow: the depot sends one unit per served task, every task keeps one
-    block(np.r_[robot[~outof], np.repeat(np.arange(R), T)], np.r_[f[~outof], y.ravel()],
-          np.r_[np.ones((~outof).sum()), -ones_RT], np.zeros(R), np.zeros(R))
-    block(np.r_[robot[into] * T + task_of_head[into], robot[outof] * T + task_of_tail[outof], np.arange(R * T)],
-          np.r_[f[into], f[outof], y.ravel()],
-          np.r_[np.ones(into.sum()), -np.ones(outof.sum()), -ones_RT], np.zeros(R * T), np.zeros(R * T))
-    # flow only on driven arcs: x <= f <= (Q - [tail is a task]) x, nothing flows into the depot
-    width = cap[robot] - outof
-    block(np.r_[np.arange(E), np.arange(E)], np.r_[f, x], np.r_[np.ones(E), -width], np.full(E, -np.inf),
-          np.zeros(E))
-    block(np.r_[np.arange(into.sum()), np.arange(into.sum())], np.r_[f[into], x[into]],
-          np.r_[np.ones(into.sum()), -np.ones(into.sum())], np.zeros(into.sum()), np.full(into.sum(), np.inf))
+    # net outflow of commodity m: y[k, m] at the depot, -y[k, m] at task m, 0 elsewhere; g <= x
+    k, a, b = robot[flow_arc], tail[flow_arc], head[flow_arc]
+    node_row = (k * T + flow_commodity) * (T + 1)
+    ms = np.arange(R * T) % T
+    block(np.r_[node_row + a, node_row + b, np.arange(R * T) * (T + 1), np.arange(R * T) * (T + 1) + ms + 1],
+          np.r_[f, f, y.ravel(), y.ravel()], np.r_[np.ones(F), -np.ones(F), -ones_RT, ones_RT],
+          np.zeros(R * T * (T + 1)), np.zeros(R * T * (T + 1)))
+    block(np.r_[np.arange(F), np.arange(F)], np.r_[f, x[flow_arc]], np.r_[np.ones(F), -np.ones(F)],
+          np.full(F, -np.inf), np.zeros(F))
     # route lengths, z above each, each above the round trip of every task it serves
     block(np.r_[robot, np.arange(R)], np.r_[x, L], np.r_[arc_cost, -np.ones(R)], np.zeros(R), np.zeros(R))
     block(np.r_[np.arange(R), np.arange(R)], np.r_[np.full(R, z), L], np.r_[np.ones(R), -np.ones(R)],
           np.zeros(R), np.full(R, np.inf))
     block(np.r_[np.arange(R * T), np.arange(R * T)], np.r_[np.repeat(L, T), y.ravel()],
           np.r_[np.ones(R * T), -round_trip.ravel()], np.zeros(R * T), np.full(R * T, np.inf))
+    # z is above the round trip of each task's robot
+    block(np.r_[np.arange(T), np.tile(np.arange(T), R)], np.r_[np.full(T, z), y.ravel()],
+          np.r_[ones_T, -round_trip.ravel()], np.zeros(T), np.full(T, np.inf))
 
     row_index = np.concatenate([r for r, _, _ in rows])
     col_index = np.concatenate([c for _, c, _ in rows])
@@ -177,9 +188,7 @@ def _model(problem: Problem, upper_m: float, lower_m: float) -> _Model:
     col_lb[z] = lower_m
     col_ub = np.full(n_cols, np.inf)
     col_ub[x] = 1.0
-    col_ub[f[~into]] = 0.0
-    served = np.zeros((R, T), dtype=bool)  # a task some kept arc enters
-    served[robot[into], task_of_head[into]] = True
+    col_ub[f] = 1.0
     col_ub[y.ravel()] = served.ravel()
     col_ub[L] = problem.max_distance
     col_ub[z] = upper_m
@@ -187,26 +196,29 @@ def _model(problem: Problem, upper_m: float, lower_m: float) -> _Model:
     integer[x] = integer[y.ravel()] = True
     cost = np.zeros(n_cols)
     cost[z] = 1.0
-    return _Model(cost, matrix, row_lb, row_ub, col_lb, col_ub, integer, robot, tail, head, R, T)
+    return _Model(cost, matrix, row_lb, row_ub, col_lb, col_ub, integer, robot, tail, head, flow_arc, flow_commodity,
+                  R, T)
 
 
 def _start_vector(model: _Model, problem: Problem, routes: list[list[int]]) -> np.ndarray:
     """The MILP column values of ``routes`` (every arc they use is kept by :func:`_arcs`)."""
-    R, T, E = model.n_robots, model.n_tasks, len(model.robot)
+    R, T, E, F = model.n_robots, model.n_tasks, len(model.robot), len(model.flow_arc)
     arc_index = {(int(k), int(a), int(b)): e for e, (k, a, b) in enumerate(zip(model.robot, model.tail, model.head))}
+    flow_index = {(int(e), int(m)): E + i for i, (e, m) in enumerate(zip(model.flow_arc, model.flow_commodity))}
     values = np.zeros(len(model.cost))
     lengths = evaluate(problem, Solution(routes)).distances_m
     for k, route in enumerate(routes):
         if not route:
             continue
         nodes = [0] + [j + 1 for j in route] + [0]
-        for position, (a, b) in enumerate(zip(nodes[:-1], nodes[1:])):
-            e = arc_index[(k, a, b)]
-            values[e] = 1.0
-            values[E + e] = len(route) - position
+        arcs = [arc_index[(k, a, b)] for a, b in zip(nodes[:-1], nodes[1:])]
+        values[arcs] = 1.0
+        for position, e in enumerate(arcs[:-1]):  # commodity m rides every arc up to task m
+            for m in route[position:]:
+                values[flow_index[(e, m)]] = 1.0
         for j in route:
-            values[2 * E + k * T + j] = 1.0
-    values[2 * E + R * T: 2 * E + R * T + R] = lengths
+            values[E + F + k * T + j] = 1.0
+    values[E + F + R * T: E + F + R * T + R] = lengths
     values[-1] = max(lengths.max(), model.col_lb[-1])
     return values
 
