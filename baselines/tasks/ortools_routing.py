@@ -9,11 +9,25 @@ free. A unit-demand dimension with each robot's ``max_tasks`` as capacity bounds
 * ``ortools`` (paper profile, reference-behaviour section 5): minimise the total distance,
   PARALLEL_CHEAPEST_INSERTION, TABU_SEARCH, ``solution_limit = 100``, bounded by the failure limit.
 * ``ortools-minmax``: adds a distance dimension whose capacity is each robot's ``max_distance`` (less
-  0.5 m per leg, so the real route keeps it too) and a global span cost of weight 1000 per metre of the
-  longest route, so it dominates the total; PATH_CHEAPEST_ARC then GUIDED_LOCAL_SEARCH, stopped by the
-  search budget ``budget_s``. (PATH_CHEAPEST_ARC and the weight 1000 gave the shortest largest routes
-  in 10 s at T200R20 and T500R50 among the first-solution strategies and weights 100 / 1000 / 10000
-  tried here.)
+  0.5 m per leg, so the real route keeps it too). The objective is the total distance, plus 1000 per
+  metre of the longest route (the global span), plus 100 per metre by which each route ends above the
+  lower bound :func:`mrtpp.problem.lower_bound_m` (a soft upper bound on every route's end). The span
+  alone moves only the one longest route, and the total-distance moves it leaves are each an accepted
+  solution, slow to commit (about 30 a second here); the excess term gives every long route a gradient
+  towards the bound, which is what a min-max search needs. The first solution is this adapter's own
+  :func:`~baselines.tasks.balanced_insertion.balanced_insertion`, read in with
+  ``ReadAssignmentFromRoutes``; GUIDED_LOCAL_SEARCH follows; the search budget ``budget_s`` is wall
+  time from the start of ``solve``, model building included (the search gets what is left of it).
+
+  Measured on T200R20-s1-exact at a 10 s budget (lower bound 12033 m; this 2-core machine, load 5 to 8
+  from other jobs): PATH_CHEAPEST_ARC with the span alone 14028 m (the search had not finished its
+  first descent); the balanced start alone 12200 m, with the span 12188 m, with the excess term too
+  12034 m. Metaheuristics from that start: guided local search 12034, simulated annealing 12034, tabu
+  12130, greedy descent 12149 m. Excess weight 10 / 100 / 1000: 12135 / 12034 / 12099 m; span weight
+  100 instead of 1000: 12114 m. PATH_CHEAPEST_ARC with the excess term: 12748 m. Neighbour-restricted
+  operators (``neighbors_ratio`` 0.1, 0.3, 0.5): 12200 m, no move accepted after the first (OR-Tools'
+  filters rejected every other neighbour), so all neighbours stay in. On T500R50-s1-exact the start is
+  already at the lower bound (12081 m; PATH_CHEAPEST_ARC reached 13997 m in 10 s).
 
 OR-Tools routing has no random seed (its search is deterministic up to the time limit), so ``seed`` is
 only recorded. When the search finds no solution the routes are all empty (the evaluator reports every
@@ -30,8 +44,9 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
+from baselines.tasks.balanced_insertion import balanced_insertion
 from baselines.tasks.limits import Deadline
-from mrtpp.problem import Problem, Solution
+from mrtpp.problem import Problem, Solution, lower_bound_m
 
 
 @dataclass(frozen=True)
@@ -40,11 +55,16 @@ class ORToolsSettings:
 
     Attributes
     ----------
-    first_solution : a ``FirstSolutionStrategy`` name.
+    first_solution : a ``FirstSolutionStrategy`` name, or ``"BALANCED_INSERTION"``: the routes of
+        :func:`baselines.tasks.balanced_insertion.balanced_insertion`, read in as the first solution.
     metaheuristic : a ``LocalSearchMetaheuristic`` name.
     solution_limit : stop after this many solutions (``None``: no limit).
     minmax : add the distance dimension with a global span cost.
     span_cost_coefficient : weight of the longest route against the total distance (min-max only).
+    excess_cost_coefficient : weight per metre by which each route exceeds the lower bound
+        :func:`mrtpp.problem.lower_bound_m` (a soft upper bound on every route's end; 0 = none; min-max only).
+    neighbors_ratio : local-search operators look only at this share of each node's nearest
+        neighbours (``ls_operator_neighbors_ratio``; 1 = all), at least ``min_neighbors`` of them.
     budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
     """
 
@@ -53,12 +73,18 @@ class ORToolsSettings:
     solution_limit: int | None = 100
     minmax: bool = False
     span_cost_coefficient: int = 1000
+    neighbors_ratio: float = 1.0
+    min_neighbors: int = 1
+    excess_cost_coefficient: int = 0
     budget_s: float | None = None
 
 
 PAPER = ORToolsSettings()
-MINMAX = ORToolsSettings(first_solution="PATH_CHEAPEST_ARC", metaheuristic="GUIDED_LOCAL_SEARCH", solution_limit=None,
-                         minmax=True, budget_s=10.0)
+MINMAX = ORToolsSettings(first_solution="BALANCED_INSERTION", metaheuristic="GUIDED_LOCAL_SEARCH", solution_limit=None,
+                         minmax=True, excess_cost_coefficient=100, budget_s=10.0)
+
+READ_BACK_S = 0.005
+"""Seconds kept from the budget for reading the routes back after the search (measured: under 2 ms)."""
 
 _STATUS = {v.number: v.name for v in routing_enums_pb2.RoutingSearchStatus.DESCRIPTOR.enum_types[0].values}
 
@@ -85,6 +111,15 @@ def _integer_limit_m(limit_m: float, capacity: int, cost: np.ndarray) -> int:
     return int(math.floor(limit_m - 0.5 * (capacity + 1)))
 
 
+def _tiny_problem() -> Problem:
+    """Two robots and three tasks on a line (for :meth:`ORToolsSolver.warm_up`)."""
+    robots = np.array([[0.0, 0.0], [10.0, 0.0]])
+    tasks = np.array([[2.0, 0.0], [5.0, 0.0], [8.0, 0.0]])
+    C_rt = np.abs(robots[:, None, 0] - tasks[None, :, 0])
+    C_t = np.abs(tasks[:, None, 0] - tasks[None, :, 0])
+    return Problem.from_matrices("warm-up", robots, tasks, C_rt, C_t, C_rt.T.copy(), max_tasks=2)
+
+
 class ORToolsSolver:
     """``ortools``: the paper's OR-Tools configuration (total distance, tabu search, 100 solutions)."""
 
@@ -94,6 +129,12 @@ class ORToolsSolver:
     def __init__(self, **settings) -> None:
         self.settings = replace(self.profile, **settings)
         self.params = asdict(self.settings)
+
+    def warm_up(self) -> None:
+        """Load the construction's compiled kernel and OR-Tools' routing library on a tiny problem."""
+        tiny = _tiny_problem()
+        balanced_insertion(tiny)
+        ORToolsSolver(solution_limit=1, metaheuristic="GREEDY_DESCENT").solve(tiny, time_limit=1.0, seed=0)
 
     def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
         """Build the routing model, search, and read back one route per robot.
@@ -118,16 +159,34 @@ class ORToolsSolver:
         if s.minmax:
             limits = [_integer_limit_m(d, int(c), cost) for d, c in zip(problem.max_distance, problem.max_tasks)]
             routing.AddDimensionWithVehicleCapacity(arc, 0, limits, True, "distance")
-            routing.GetDimensionOrDie("distance").SetGlobalSpanCostCoefficient(s.span_cost_coefficient)
+            distance = routing.GetDimensionOrDie("distance")
+            distance.SetGlobalSpanCostCoefficient(s.span_cost_coefficient)
+            if s.excess_cost_coefficient:
+                floor = int(lower_bound_m(problem))
+                for robot in range(R):
+                    distance.SetCumulVarSoftUpperBound(routing.End(robot), floor, s.excess_cost_coefficient)
         search = pywrapcp.DefaultRoutingSearchParameters()
-        search.first_solution_strategy = getattr(routing_enums_pb2.FirstSolutionStrategy, s.first_solution)
         search.local_search_metaheuristic = getattr(routing_enums_pb2.LocalSearchMetaheuristic, s.metaheuristic)
+        search.ls_operator_neighbors_ratio = s.neighbors_ratio
+        search.ls_operator_min_neighbors = s.min_neighbors
         if s.solution_limit is not None:
             search.solution_limit = s.solution_limit
-        search_s = deadline.remaining_s()
+        start = None
+        if s.first_solution == "BALANCED_INSERTION":
+            search.time_limit.FromMilliseconds(max(1, int(1000 * deadline.remaining_s())))
+            routing.CloseModelWithParameters(search)
+            # None when the routes break the model (a task placed over its robot's limit): OR-Tools builds its own
+            start = routing.ReadAssignmentFromRoutes(
+                [[manager.NodeToIndex(task) for task in route] for route in balanced_insertion(problem)], True)
+        else:
+            search.first_solution_strategy = getattr(routing_enums_pb2.FirstSolutionStrategy, s.first_solution)
+        search_s = max(0.001, deadline.remaining_s() - READ_BACK_S)
         search.time_limit.FromMilliseconds(max(1, int(1000 * search_s)))
         begun = time.perf_counter()
-        assignment = routing.SolveWithParameters(search)
+        if start is None:
+            assignment = routing.SolveWithParameters(search)
+        else:
+            assignment = routing.SolveFromAssignmentWithParameters(start, search)
         searched_s = time.perf_counter() - begun
         routes: list[list[int]] = [[] for _ in range(R)]
         if assignment is not None:
@@ -141,6 +200,7 @@ class ORToolsSolver:
             "status": _STATUS.get(routing.status(), str(routing.status())),
             "search_s": searched_s,
             "search_limit_s": search_s,
+            "start_read": start is not None,
             "stopped_by": deadline.reason if searched_s >= 0.95 * search_s else "search end",
             "seed": seed,
             "seed_used": False,
