@@ -24,7 +24,12 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 maps_app = typer.Typer(no_args_is_help=True, help="Built-in maps: list, draw, generate.")
 app.add_typer(maps_app, name="maps")
 app.add_typer(neural_astar_app, name="neural-astar")
+store_app = typer.Typer(no_args_is_help=True, help="The results store: convert one written by an earlier mrtpp.")
+app.add_typer(store_app, name="store")
+best_app = typer.Typer(no_args_is_help=True, help="Best-known solutions: improve them with long searches.")
+app.add_typer(best_app, name="best-known")
 console = Console(stderr=True, soft_wrap=True)
+TIMING_WORKERS = 1  # solves at a time in a timing grid unless --workers says otherwise
 out = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160)
 
 
@@ -270,14 +275,24 @@ def _check_workers(workers: Optional[int]) -> None:
         raise InputError(f"--workers {workers}: needs at least one worker")
 
 
-def _executor(workers: Optional[int], scheduler: Optional[str]):
+def _executor(workers: Optional[int], scheduler: Optional[str], timing: bool = True):
+    """The executor of the solves and the number of local processes for building matrices.
+
+    A timing grid runs one solve at a time by default (``TIMING_WORKERS``): solves beside each other
+    share cores and memory bandwidth and their times are inflated (see the README). Asking for more
+    prints one line saying so. Matrices are built on every core either way (their time is not a solve).
+    """
     from mrtpp.bench.executors import DaskExecutor, LocalExecutor
 
     _check_workers(workers)
+    cores = os.cpu_count() or 1
     if scheduler:
-        return DaskExecutor(scheduler), workers or os.cpu_count() or 1
-    workers = workers or os.cpu_count() or 1
-    return LocalExecutor(workers), workers
+        return DaskExecutor(scheduler), cores
+    solves = workers or (TIMING_WORKERS if timing else cores)
+    if timing and solves > 1:
+        console.print(f"--workers {solves}: {solves} solves at a time share this machine's {cores} cores, so the "
+                      f"solve times stored will be inflated (each row records how many ran at once)")
+    return LocalExecutor(solves), cores
 
 
 def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], scheduler: Optional[str],
@@ -364,7 +379,8 @@ def bench(
     planner: Optional[str] = typer.Option(None, "--planner", help="Planner for the cost matrices."),
     time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Failure limit per solve (s)."),
     budget_s: Optional[float] = typer.Option(None, "--budget", help="Search budget of the anytime baselines (s)."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Solves at a time (default 1: honest timings; "
+                                          "matrices always use every core)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (store, tables, plots)."),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="Run the grid's stored timeouts and crashes "
@@ -397,7 +413,8 @@ def reproduce(
     trials: Optional[int] = typer.Option(None, "--trials", help="Override the scenario's trials."),
     time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Override the failure limit (s)."),
     budget_s: Optional[float] = typer.Option(None, "--budget", help="Override the anytime search budget (s)."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Solves at a time (default 1: honest timings; "
+                                          "matrices always use every core)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
     tests: Optional[int] = typer.Option(None, "--tests", help="paths: start/goal pairs per map (default 1000)."),
     maps: Optional[list[str]] = typer.Option(None, "--map", help="paths: ENV=MAP replaces a map, e.g. "
@@ -425,8 +442,8 @@ def reproduce(
         with ResultsStore(results_dir) as store:
             rows = store.rows()
     likely_s, worst_s, pending = estimate_seconds(config, rows)
-    where = "the cluster's workers" if scheduler else f"{workers or os.cpu_count() or 1} local worker(s)"
-    parallel = 1 if scheduler else (workers or os.cpu_count() or 1)
+    where = "the cluster's workers" if scheduler else f"{workers or TIMING_WORKERS} local worker(s)"
+    parallel = 1 if scheduler else (workers or TIMING_WORKERS)
     console.print(f"{config.name}: {pending} runs to do; estimated {likely_s / parallel / 3600:.1f} h of solving "
                   f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
                   f" on {where}, plus cost-matrix building")
@@ -525,7 +542,7 @@ def best_known_improve(
                    **{k: v for k, v in {"map": map_spec, "planner": planner}.items() if v is not None})
     config = improvement_config(base, tuple(_csv_list(solvers)) if solvers else default_improvers(), budget_s)
     validate_grid(config)
-    executor, workers = _executor(workers, None)
+    executor, workers = _executor(workers, None, timing=False)
     with CoordinatorLock(results_dir), ResultsStore(results_dir) as store:
         before = store.best_known()
         with _progress() as bar:

@@ -150,3 +150,23 @@ def test_estimate_uses_stored_runs_then_budgets_then_limits(test_solvers):
     assert pending == 6 and worst == 6 * config.time_limit_s
     # auction: 0.5 s on T8R2, twice that on T16R2; ortools-minmax: its 1 s budget; sleepy: the 30 s limit
     assert likely == pytest.approx(0.5 + 1.0 + 2 * 1.0 + 2 * 30.0)
+
+
+def test_a_solve_past_its_limit_is_a_timeout_even_when_it_answered(tmp_path, test_solvers):
+    config = small_config([SolverEntry("sleepy", "sleepy"), SolverEntry("auction", "auction")],
+                          groups=(Group("g", ("T8R2",)),), trials=1, time_limit_s=0.2, grace_s=5.0, budget_s=0.1)
+    run_grid(config, tmp_path, LocalExecutor(1), workers=1)
+    with ResultsStore(tmp_path) as store:
+        rows = {r["solver"]: r for r in store.rows()}
+    sleepy = rows["sleepy"]
+    assert sleepy["status"] == "timeout" and sleepy["solve_time_s"] == 0.2 and sleepy["max_distance_m"] == 30000.0
+    assert sleepy["info"]["measured_solve_time_s"] >= 0.4 and "over the 0.2 s limit" in sleepy["error"]
+    assert rows["auction"]["status"] == "ok"
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_every_row_records_how_many_solves_ran_at_once(tmp_path, test_solvers, workers):
+    config = small_config([SolverEntry("sleepy", "sleepy")], groups=(Group("g", ("T8R2",)),), trials=2)
+    run_grid(config, tmp_path, LocalExecutor(workers), workers=1)
+    with ResultsStore(tmp_path) as store:
+        assert [r["concurrent_solves"] for r in store.rows()] == [workers, workers]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from dataclasses import replace
 from multiprocessing.connection import wait
 from typing import Callable
 
@@ -20,7 +21,11 @@ Done = Callable[[object, SolveOutcome], None]
 
 
 class LocalExecutor:
-    """Up to ``workers`` solver child processes at a time on this machine, each under its own deadline."""
+    """Up to ``workers`` solver child processes at a time on this machine, each under its own deadline.
+
+    Every outcome records the most solves that ran at once during it (``concurrent_solves``): with more
+    than one, solvers shared the cores and memory bandwidth, and their times are inflated.
+    """
 
     def __init__(self, workers: int) -> None:
         if workers < 1:
@@ -29,27 +34,29 @@ class LocalExecutor:
 
     def run(self, jobs, config, done: Done) -> None:
         pending = deque(jobs)
-        running: dict[object, tuple] = {}
+        running: dict[object, list] = {}
         try:
             while pending or running:
                 while pending and len(running) < self.workers:
                     job = pending.popleft()
                     run = IsolatedSolve(job.problem, job.entry.name, job.settings, config.time_limit_s,
                                         job.trial, config.grace_s)
-                    running[run.conn] = (job, run)
-                timeout = max(0.0, min(run.deadline for _, run in running.values()) - time.monotonic())
+                    running[run.conn] = [job, run, 0]
+                for slot in running.values():
+                    slot[2] = max(slot[2], len(running))
+                timeout = max(0.0, min(run.deadline for _, run, _ in running.values()) - time.monotonic())
                 ready = wait(list(running), timeout=timeout)
                 now = time.monotonic()
                 for conn in list(running):
-                    job, run = running[conn]
+                    job, run, most = running[conn]
                     if conn in ready:
                         del running[conn]
-                        done(job, run.result())
+                        done(job, replace(run.result(), concurrent_solves=most))
                     elif now >= run.deadline:
                         del running[conn]
-                        done(job, run.kill())
+                        done(job, replace(run.kill(), concurrent_solves=most))
         finally:
-            for _, run in running.values():
+            for _, run, _ in running.values():
                 run.kill()
 
 

@@ -38,6 +38,7 @@ class SolveOutcome:
     routes: list[list[int]] | None = None
     info: dict = field(default_factory=dict)
     error: str | None = None
+    concurrent_solves: int | None = None  # most solves running at once on this machine during this one
 
 
 def solve_once(problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> tuple:

@@ -135,6 +135,8 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
     An infeasible solution keeps its real distances when it still visits every task exactly once (over
     ``max_tasks`` or ``max_distance``, limits the paper treats as soft); one that leaves tasks out or
     repeats them has no comparable length and is scored with the penalty distance, like a failure.
+    A solve whose measured time exceeds the limit is a timeout (the paper's rule), whatever the kill at
+    the limit plus grace did; its routes and measured time are kept for inspection, not scored.
     """
     row = {
         "instance": job.instance, "trial": job.trial, "solver": job.entry.label, "config_hash": job.config_hash,
@@ -146,6 +148,13 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
         "versions": versions(), "machine": machine(),
         "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
+    row["concurrent_solves"] = outcome.concurrent_solves
+    if outcome.status == "returned" and outcome.solve_time_s > config.time_limit_s:
+        row.update(status="timeout", solve_time_s=config.time_limit_s, routes=outcome.routes, violations=[],
+                   max_distance_m=config.penalty_m, total_distance_m=None,
+                   error=f"answered after {outcome.solve_time_s:.4g} s, over the {config.time_limit_s:g} s limit",
+                   info={**outcome.info, "measured_solve_time_s": outcome.solve_time_s})
+        return row
     if outcome.status == "returned":
         try:
             evaluation = evaluate(job.problem, Solution(outcome.routes, outcome.info))

@@ -38,6 +38,7 @@ COLUMNS = {
     "problem_hash": "TEXT",
     "status": "TEXT NOT NULL",
     "solve_time_s": "REAL",
+    "concurrent_solves": "INTEGER",
     "matrix_time_s": "REAL",
     "max_distance_m": "REAL",
     "total_distance_m": "REAL",
@@ -274,6 +275,7 @@ def upgrade_store(results_dir: str | Path) -> tuple[int, int]:
         rekeyed = 0
         db.execute("ALTER TABLE grids ADD COLUMN identity TEXT NOT NULL DEFAULT ''")
         db.execute("ALTER TABLE runs ADD COLUMN problem_hash TEXT")
+        db.execute("ALTER TABLE runs ADD COLUMN concurrent_solves INTEGER")
         db.execute(_BEST)
         for name, text in grids:
             config = config_from_dict(json.loads(text))

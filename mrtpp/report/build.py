@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from pathlib import Path
 
 from mrtpp import registry
@@ -34,6 +35,11 @@ def provenance(config: BenchConfig, rows: list[dict]) -> str:
              f"anytime budget {config.budget_s:g} s, {config.max_tasks} tasks and "
              f"{config.max_distance_m / 1000:g} km per robot."]
     lines += [f"Machine: {cpu}, {cpus} cores." for cpu, cpus in sorted(machines, key=str)]
+    at_once = Counter(r.get("concurrent_solves") for r in rows)
+    if at_once:
+        lines.append("Solves at a time: " + ", ".join(
+            f"{'unknown' if k is None else k} in {n} run(s)" for k, n in sorted(at_once.items(), key=str))
+            + " (more than one shares the cores and inflates solve times).")
     lines += ["Versions: " + ", ".join(f"{k} {v}" for k, v in items) + "." for items in sorted(versions)]
     return "\n\n".join(lines) + "\n"
 
