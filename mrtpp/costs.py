@@ -4,9 +4,14 @@
 task ``k`` and ``C_tr[j, i]`` from task ``j`` back to depot ``i``, all in metres. As in the paper, OVS
 plans every ordered pair separately (its paths are not symmetric). A planner with a batch all-pairs form
 (``length_matrix``, e.g. the exact visibility graph) is called once; one with a pairwise batch form
-(``plan_lengths``, e.g. OVS) is fed chunks of pairs in worker processes; any other planner is called
-pair by pair. Results are cached under ``cache_dir`` keyed by a hash of the map geometry, the planner,
-its parameters and the points.
+(``plan_lengths``, e.g. OVS) is called per source with that source's targets; any other planner is
+called pair by pair. The work is cut into blocks of consecutive source points (:func:`source_blocks`),
+computed here, in forked worker processes or on a Dask cluster (``scheduler``), and every block's rows
+are copied straight into the three matrices: the builder never holds an all-points square, a list of
+pairs or more than a few blocks beside the result (``8 (T^2 + 2 R T)`` bytes). Every block is computed
+by the same code wherever it runs, so all three ways give the same matrices to the bit. Results are
+cached under ``cache_dir`` keyed by a hash of the map geometry, the planner, its parameters and the
+points: one uncompressed ``.npz`` of the three float64 matrices and the build time.
 """
 
 from __future__ import annotations
@@ -74,12 +79,71 @@ def ordered_pairs(n_robots: int, n_tasks: int, plan_returns: bool = True) -> tup
     return pairs[0], pairs[1]
 
 
-_WORKER_PLANNER = None
-_WORKER_POINTS = None
+def n_ordered_pairs(n_robots: int, n_tasks: int, plan_returns: bool = True) -> int:
+    """How many pairs :func:`ordered_pairs` lists, without listing them."""
+    return n_robots * n_tasks * (2 if plan_returns else 1) + n_tasks * (n_tasks - 1)
 
 
-def _plan_chunk(sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    return _pair_lengths(_WORKER_PLANNER, _WORKER_POINTS[sources], _WORKER_POINTS[targets])
+def source_blocks(n_points: int, workers: int) -> list[tuple[int, int]]:
+    """Consecutive ranges ``[a, b)`` of source points, the unit of work of one worker task.
+
+    About 16 blocks per worker (for load balance and progress), at most 64 sources each, so a block's
+    rows (``b - a`` by ``n_points``) stay small beside the matrices at every size.
+    """
+    rows = max(1, min(64, -(-n_points // (max(workers, 1) * 16))))
+    return [(a, min(a + rows, n_points)) for a in range(0, n_points, rows)]
+
+
+def _block_targets(source: int, n_robots: int, n_points: int, plan_returns: bool) -> np.ndarray:
+    """Target points of one source: every task from a depot; the other tasks (and the depots) from a task."""
+    if source < n_robots:
+        return np.arange(n_robots, n_points)
+    tasks = np.r_[np.arange(n_robots, source), np.arange(source + 1, n_points)]
+    return np.r_[np.arange(n_robots), tasks] if plan_returns else tasks
+
+
+@dataclass
+class MatrixWork:
+    """What a worker needs to compute blocks of rows: the planner, the points and the pair rule.
+
+    ``target_legs`` is the planner's ``node_legs(points)`` for a batch planner that offers it (computed
+    once per build and reused by every block).
+    """
+
+    planner: object
+    points: np.ndarray
+    n_robots: int
+    plan_returns: bool
+    target_legs: np.ndarray | None = None
+
+    @classmethod
+    def prepare(cls, planner, points: np.ndarray, n_robots: int, plan_returns: bool) -> "MatrixWork":
+        batch = hasattr(planner, "length_matrix") and hasattr(planner, "node_legs")
+        return cls(planner, points, n_robots, plan_returns, planner.node_legs(points) if batch else None)
+
+    def pairs_in(self, a: int, b: int) -> int:
+        """Needed pairs whose source lies in ``[a, b)``."""
+        n_tasks = len(self.points) - self.n_robots
+        robots = max(0, min(b, self.n_robots) - a)
+        per_task = n_tasks - 1 + (self.n_robots if self.plan_returns else 0)
+        return robots * n_tasks + (b - a - robots) * per_task
+
+    def rows(self, a: int, b: int) -> np.ndarray:
+        """(b - a, n_points) lengths in metres from sources ``a..b-1`` to every point.
+
+        Only the needed entries are meaningful (NaN where the planner found no path); the others
+        (depot to depot, a point to itself, unplanned return legs) may hold anything.
+        """
+        planner, points = self.planner, self.points
+        if hasattr(planner, "length_matrix"):
+            extra = {} if self.target_legs is None else {"target_legs": self.target_legs}
+            return np.asarray(planner.length_matrix(points[a:b], points, **extra), dtype=np.float64)
+        targets = [_block_targets(source, self.n_robots, len(points), self.plan_returns) for source in range(a, b)]
+        rows = np.repeat(np.arange(b - a), [len(t) for t in targets])
+        columns = np.concatenate(targets)
+        out = np.zeros((b - a, len(points)))
+        out[rows, columns] = _pair_lengths(planner, points[a + rows], points[columns])
+        return out
 
 
 def _pair_lengths(planner, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
@@ -93,42 +157,112 @@ def _pair_lengths(planner, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
     return out
 
 
-def _all_pair_lengths(planner, points, sources, targets, workers, progress) -> np.ndarray:
-    global _WORKER_PLANNER, _WORKER_POINTS
-    total = len(sources)
-    if hasattr(planner, "length_matrix"):
-        full = np.asarray(planner.length_matrix(points, points), dtype=np.float64)
-        if progress:
-            progress(total, total)
-        return full[sources, targets]
-    chunk = max(64, min(2000, total // (max(workers, 1) * 20) + 1))
-    bounds = list(range(0, total, chunk)) + [total]
-    lengths = np.empty(total)
+class _Matrices:
+    """The three matrices being filled block by block: rows go straight to their place, no N x N copy."""
+
+    def __init__(self, n_robots: int, n_tasks: int, plan_returns: bool) -> None:
+        self.n_robots, self.plan_returns = n_robots, plan_returns
+        self.C_rt = np.zeros((n_robots, n_tasks))
+        self.C_t = np.zeros((n_tasks, n_tasks))
+        self.C_tr = np.zeros((n_tasks, n_robots))
+
+    def put(self, a: int, b: int, rows: np.ndarray) -> None:
+        R = self.n_robots
+        for source in range(a, b):
+            row = rows[source - a]
+            if source < R:
+                self.C_rt[source] = row[R:]
+            else:
+                j = source - R
+                self.C_t[j] = row[R:]
+                self.C_t[j, j] = 0.0
+                if self.plan_returns:
+                    self.C_tr[j] = row[:R]
+
+    def finish(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if not self.plan_returns:
+            self.C_tr = np.ascontiguousarray(self.C_rt.T)
+        return self.C_rt, self.C_t, self.C_tr
+
+
+_WORKER_WORK: MatrixWork | None = None
+
+
+def _fork_rows(a: int, b: int) -> np.ndarray:
+    return _WORKER_WORK.rows(a, b)
+
+
+def _fill(work: MatrixWork, matrices: _Matrices, workers: int, scheduler: str | None, progress) -> None:
+    """Compute every block, here (``workers`` forked processes) or on a Dask cluster, into ``matrices``."""
+    global _WORKER_WORK
+    total = n_ordered_pairs(work.n_robots, len(work.points) - work.n_robots, work.plan_returns)
     done = 0
-    if workers <= 1:
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            lengths[a:b] = _pair_lengths(planner, points[sources[a:b]], points[targets[a:b]])
-            done += b - a
-            if progress:
-                progress(done, total)
-        return lengths
-    _WORKER_PLANNER, _WORKER_POINTS = planner, points
+
+    def finished(a: int, b: int, rows: np.ndarray) -> None:
+        nonlocal done
+        matrices.put(a, b, rows)
+        done += work.pairs_in(a, b)
+        if progress:
+            progress(done, total)
+
+    if scheduler is not None:
+        _fill_on_cluster(scheduler, work, finished)
+    elif workers <= 1:
+        for a, b in source_blocks(len(work.points), 1):
+            finished(a, b, work.rows(a, b))
+    else:
+        _WORKER_WORK = work
+        try:
+            context = multiprocessing.get_context("fork")
+            with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+                futures = {pool.submit(_fork_rows, a, b): (a, b) for a, b in source_blocks(len(work.points), workers)}
+                for future in as_completed(futures):
+                    finished(*futures.pop(future), future.result())
+        finally:
+            _WORKER_WORK = None
+
+
+def _cluster_rows(work: MatrixWork, a: int, b: int) -> np.ndarray:
+    """Runs on a Dask worker: the rows of one block."""
+    return work.rows(a, b)
+
+
+def _fill_on_cluster(scheduler: str, work: MatrixWork, finished: Callable[[int, int, np.ndarray], None]) -> None:
+    """Blocks of sources as Dask tasks: each worker holds the planner and points once, and its block.
+
+    ``work`` is sent to every worker once (``scatter(broadcast=True)``); at most two blocks per worker
+    thread are in flight, so no worker accumulates finished rows the coordinator has not taken yet.
+    """
     try:
-        context = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = {
-                pool.submit(_plan_chunk, sources[a:b], targets[a:b]): (a, b)
-                for a, b in zip(bounds[:-1], bounds[1:])
-            }
-            for future in as_completed(futures):
-                a, b = futures[future]
-                lengths[a:b] = future.result()
-                done += b - a
-                if progress:
-                    progress(done, total)
+        from distributed import Client, as_completed as completed
+    except ImportError:
+        raise InputError("--scheduler needs the optional extra: pip install 'mrtpp[cluster]'") from None
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError) as err:
+        raise InputError(f"--scheduler {scheduler}: cannot connect ({err})") from None
+    try:
+        threads = max(1, sum(client.nthreads().values()))
+        shared = client.scatter(work, broadcast=True)
+        blocks = iter(source_blocks(len(work.points), threads))
+        spans = {}
+
+        def submit(queue) -> None:
+            block = next(blocks, None)
+            if block is not None:
+                future = client.submit(_cluster_rows, shared, *block, pure=False)
+                spans[future.key] = block
+                queue.add(future)
+
+        queue = completed()
+        for _ in range(2 * threads):
+            submit(queue)
+        for future in queue:
+            finished(*spans.pop(future.key), future.result())
+            future.release()
+            submit(queue)
     finally:
-        _WORKER_PLANNER = _WORKER_POINTS = None
-    return lengths
+        client.close()
 
 
 def build_cost_matrices(
@@ -142,6 +276,7 @@ def build_cost_matrices(
     workers: int | None = None,
     cache_dir: str | Path | None = Path("results/cache"),
     progress: Progress | None = None,
+    scheduler: str | None = None,
 ) -> CostMatrices:
     """Build (or load from the cache) the three cost matrices of ``instance`` with ``planner``.
 
@@ -152,11 +287,14 @@ def build_cost_matrices(
         released implementation's shortcut, ``C_tr[j, i] = C_rt[i, j]`` (with OVS the two differ, by up
         to 260 m on the paper's example instance).
     workers
-        Worker processes for pairwise planners; default: every CPU core.
+        Local worker processes; default: every CPU core.
     cache_dir
         Folder of ``<hash>.npz`` files; ``None`` disables the cache.
     progress
         Called as ``progress(done_pairs, total_pairs)`` while building.
+    scheduler
+        Address of a Dask scheduler (``tcp://host:8786``): the blocks of rows are computed on its
+        workers instead of local processes; the matrices are the same to the bit.
 
     Raises
     ------
@@ -168,33 +306,31 @@ def build_cost_matrices(
     n_robots, n_tasks = len(instance.robots), len(instance.tasks)
     if return_legs not in ("planned", "reversed"):
         raise InputError(f"return legs '{return_legs}': expected 'planned' or 'reversed'")
-    sources, targets = ordered_pairs(n_robots, n_tasks, plan_returns=return_legs == "planned")
+    plan_returns = return_legs == "planned"
+    n_pairs = n_ordered_pairs(n_robots, n_tasks, plan_returns)
     key = cache_key(pmap, planner, {**planner_obj.params, "return_legs": return_legs}, points)
     cache_file = Path(cache_dir) / f"{key}.npz" if cache_dir is not None else None
     if cache_file is not None and cache_file.exists():
         with np.load(cache_file) as stored:
             if progress:
-                progress(len(sources), len(sources))
+                progress(n_pairs, n_pairs)
             return CostMatrices(stored["C_rt"], stored["C_t"], stored["C_tr"], planner,
-                                float(stored["build_time_s"]), len(sources), True)
+                                float(stored["build_time_s"]), n_pairs, True)
 
     workers = (os.cpu_count() or 1) if workers is None else workers
     start = time.perf_counter()
-    lengths = _all_pair_lengths(planner_obj, points, sources, targets, workers, progress)
+    work = MatrixWork.prepare(planner_obj, points, n_robots, plan_returns)
+    matrices = _Matrices(n_robots, n_tasks, plan_returns)
+    _fill(work, matrices, workers, scheduler, progress)
+    C_rt, C_t, C_tr = matrices.finish()
     build_time_s = time.perf_counter() - start
-    _raise_on_unreachable(lengths, sources, targets, n_robots, points, planner, instance)
-
-    full = np.zeros((len(points), len(points)))
-    full[sources, targets] = lengths
-    C_rt = full[:n_robots, n_robots:].copy()
-    C_t = full[n_robots:, n_robots:].copy()
-    C_tr = full[n_robots:, :n_robots].copy() if return_legs == "planned" else C_rt.T.copy()
+    _raise_on_unreachable(C_rt, C_t, C_tr, n_robots, points, planner, instance)
     if cache_file is not None:
         cache_file.parent.mkdir(parents=True, exist_ok=True)
         partial = cache_file.with_suffix(".tmp.npz")
         np.savez(partial, C_rt=C_rt, C_t=C_t, C_tr=C_tr, build_time_s=build_time_s)
         partial.replace(cache_file)
-    return CostMatrices(C_rt, C_t, C_tr, planner, build_time_s, len(sources), False)
+    return CostMatrices(C_rt, C_t, C_tr, planner, build_time_s, n_pairs, False)
 
 
 def _point_name(index: int, n_robots: int, points: np.ndarray) -> str:
@@ -203,13 +339,18 @@ def _point_name(index: int, n_robots: int, points: np.ndarray) -> str:
     return f"{kind} {number} ({x:.2f}, {y:.2f})"
 
 
-def _raise_on_unreachable(lengths, sources, targets, n_robots, points, planner, instance) -> None:
-    bad = np.flatnonzero(~np.isfinite(lengths))
-    if len(bad) == 0:
+def _raise_on_unreachable(C_rt, C_t, C_tr, n_robots, points, planner, instance) -> None:
+    """One line naming the first pair without a path (robot-task, task-task, task-robot order)."""
+    bad = [np.argwhere(~np.isfinite(C_rt)), np.argwhere(~np.isfinite(C_t)), np.argwhere(~np.isfinite(C_tr))]
+    count = sum(len(found) for found in bad)
+    if count == 0:
         return
-    first = bad[0]
+    offsets = [(0, n_robots), (n_robots, n_robots), (n_robots, 0)]
+    kind = next(k for k, found in enumerate(bad) if len(found))
+    row, column = bad[kind][0]
+    source, target = row + offsets[kind][0], column + offsets[kind][1]
     raise InputError(
         f"{instance.name} on {instance.map_name}: planner '{planner}' found no path from "
-        f"{_point_name(sources[first], n_robots, points)} to {_point_name(targets[first], n_robots, points)}"
-        f" ({len(bad)} unreachable pairs in all)"
+        f"{_point_name(source, n_robots, points)} to {_point_name(target, n_robots, points)}"
+        f" ({count} unreachable pairs in all)"
     )

@@ -235,13 +235,21 @@ class VisibilityGraphPlanner:
             return None
         return Path.from_points(np.vstack([s, self.nodes[self._node_route(int(u), int(v))], g]))
 
-    def length_matrix(self, sources: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    def node_legs(self, points: np.ndarray) -> np.ndarray:
+        """(n, W) straight lengths in metres from ``points`` to the graph nodes; inf where hidden."""
+        return self._legs(np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2), self.nodes)
+
+    def length_matrix(
+        self, sources: np.ndarray, targets: np.ndarray, target_legs: np.ndarray | None = None
+    ) -> np.ndarray:
         """All-pairs shortest path lengths, the batch form used for cost matrices (Section IV-B).
 
         Parameters
         ----------
         sources : (n, 2) points in metres.
         targets : (m, 2) points in metres.
+        target_legs : ``node_legs(targets)`` when the caller already has it (cost matrices built in
+            blocks of sources reuse it for every block); the result is the same either way.
 
         Returns
         -------
@@ -253,7 +261,10 @@ class VisibilityGraphPlanner:
         same = sources.shape == targets.shape and bool(np.array_equal(sources, targets))
         direct = self._legs(sources, targets, symmetric=same)
         first = self._legs(sources, self.nodes)
-        last = first if same else self._legs(targets, self.nodes)
+        if target_legs is not None:
+            last = target_legs
+        else:
+            last = first if same else self._legs(targets, self.nodes)
         lengths = _combine_kernel(direct, _to_nodes_kernel(first, self.node_dist), last)
         lengths[~self.model.points_free(sources), :] = np.inf
         lengths[:, ~self.model.points_free(targets)] = np.inf
