@@ -115,6 +115,8 @@ def matrix(
     cache: bool = typer.Option(True, "--cache/--no-cache", help="Use results/cache/."),
     compat: Optional[str] = typer.Option(None, "--compat", help="'reference': return legs as the released "
                                          "code takes them (the reverse of the depot-to-task paths)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786: "
+                                            "build the matrices on its workers (the same matrices)."),
 ) -> None:
     """Draw (or read) an instance and build its robot-task, task-task and task-robot cost matrices."""
     if compat not in (None, "reference", "default"):
@@ -136,7 +138,7 @@ def matrix(
             pmap, instance, planner, robot_radius_m=robot_radius_m, workers=workers,
             return_legs="reversed" if compat == "reference" else "planned",
             cache_dir=Path("results/cache") if cache else None,
-            progress=lambda done, total: bar.update(task, completed=done, total=total),
+            progress=lambda done, total: bar.update(task, completed=done, total=total), scheduler=scheduler,
         )
     out_file.parent.mkdir(parents=True, exist_ok=True)
     np.savez(out_file, robots=instance.robots, tasks=instance.tasks, C_rt=matrices.C_rt, C_t=matrices.C_t,

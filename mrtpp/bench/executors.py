@@ -27,6 +27,8 @@ class LocalExecutor:
     than one, solvers shared the cores and memory bandwidth, and their times are inflated.
     """
 
+    scheduler = None  # cost matrices are built locally
+
     def __init__(self, workers: int) -> None:
         if workers < 1:
             raise InputError(f"--workers {workers}: needs at least one worker")
@@ -61,9 +63,13 @@ class LocalExecutor:
 
 
 class DaskExecutor:
-    """Solves on a Dask cluster (``pip install mrtpp[cluster]``); each worker still isolates every solve."""
+    """Solves on a Dask cluster (``pip install mrtpp[cluster]``); each worker still isolates every solve.
+
+    The grid's cost matrices are built on the same cluster (:attr:`scheduler`, read by the runner).
+    """
 
     def __init__(self, address: str) -> None:
+        self.scheduler = address
         try:
             from distributed import Client
         except ImportError:

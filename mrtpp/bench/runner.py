@@ -96,10 +96,12 @@ def pending_jobs(
     cache_dir: Path | None,
     workers: int,
     on_matrix: Callable[[str, int, int, int], None] | None = None,
+    scheduler: str | None = None,
 ) -> list[Job]:
     """Every job of the grid that is not stored yet, with its problem built (matrices cached).
 
-    ``on_matrix(instance, trial, done_pairs, total_pairs)`` reports matrix-building progress.
+    ``on_matrix(instance, trial, done_pairs, total_pairs)`` reports matrix-building progress; with a Dask
+    ``scheduler`` address the matrices are built on its workers.
     """
     pmap = load_map(config.map)
     hashes = {entry.label: config.config_hash(entry) for entry in config.solvers}
@@ -115,7 +117,8 @@ def pending_jobs(
                 instance = draw_instance(pmap, spec, seed, robot_radius_m=config.robot_radius_m)
                 progress = (lambda d, t, s=spec, k=trial: on_matrix(s, k, d, t)) if on_matrix else None
                 matrices = build_cost_matrices(pmap, instance, config.planner, robot_radius_m=config.robot_radius_m,
-                                               workers=workers, cache_dir=cache_dir, progress=progress)
+                                               workers=workers, cache_dir=cache_dir, progress=progress,
+                                               scheduler=scheduler)
                 problem = Problem.from_matrices(
                     f"{spec}-t{trial}", instance.robots, instance.tasks, matrices.C_rt, matrices.C_t, matrices.C_tr,
                     max_tasks=config.max_tasks, max_distance=config.max_distance_m, discount=config.discount,
@@ -212,7 +215,8 @@ def run_grid(
     results_dir = Path(results_dir)
     done = store.done_keys(redo_failed=redo_failed)
     total = sum(len(g.instances) for g in config.groups) * config.trials * len(config.solvers)
-    jobs = pending_jobs(config, done, cache_dir=results_dir / "cache", workers=workers, on_matrix=on_matrix)
+    jobs = pending_jobs(config, done, cache_dir=results_dir / "cache", workers=workers, on_matrix=on_matrix,
+                        scheduler=getattr(executor, "scheduler", None))
     if on_start:
         on_start(len(jobs))
     failures = 0
