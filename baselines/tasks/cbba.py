@@ -43,8 +43,14 @@ discount) cannot be bid on; it is listed in ``info["unassigned_tasks"]`` and the
 they are. A run stopped before convergence returns its paths as they are too (``info["converged"] =
 False``); tasks in more than one path are listed in ``info["contested_tasks"]``.
 ``info["warped_bids"]`` counts the additions in which the cap changed the task added or lowered its
-bid. CBBA applies no distance limit (as the released code). It uses no randomness; ``seed`` is recorded
-only.
+bid.
+
+**Over-limit rule** (``over_limit_discount``, on by default). The released CBBA code applies no distance
+limit, while the auction and LRCA discount a bid by 0.1 when the route plus the way back would exceed
+``max_distance`` (Algorithm 2). With the setting on, CBBA does the same to the gain of an insertion that
+takes the route, back to its depot, past the robot's ``max_distance``, so that the three
+auction-type methods bid under one rule; ``over_limit_discount = false`` is the released behaviour.
+It uses no randomness; ``seed`` is recorded only.
 
 Kernels are numba (``@njit(cache=True)``), like the proposed auction, so times compare algorithms.
 """
@@ -58,6 +64,7 @@ import numpy as np
 from numba import njit
 
 from baselines.tasks.limits import Deadline
+from mrtpp.auction import OVER_LIMIT_FACTOR
 from mrtpp.problem import Problem, Solution
 
 NONE = -1  # no winner
@@ -73,10 +80,14 @@ class CBBASettings:
         2010), so that the rounds converge on any costs; ``False`` is the unwarped rule of Choi et al.
         (2009), which may cycle when the costs break the triangle inequality.
     max_rounds : stop after this many rounds even without convergence (``None``: only the time limit).
+    over_limit_discount : the auction's over-limit rule (Algorithm 2): a gain whose insertion takes the
+        route, back to the robot's depot, past ``max_distance`` is multiplied by 0.1. ``False`` applies no
+        distance limit, as the released CBBA code.
     """
 
     bid_warping: bool = True
     max_rounds: int | None = None
+    over_limit_discount: bool = True
 
 
 @njit(cache=True)
@@ -88,8 +99,8 @@ def _outbids(gain, mine, y_view, z_view):
 
 
 @njit(cache=True)
-def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt, C_t, rate, warp, arrive, suffix,
-                  warped):
+def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt, C_t, C_tr, rate, warp, limit_m,
+                  over_limit, arrive, suffix, warped):
     """Phase 1 for robot ``i``: add outbidding tasks at their best insertion until full or none is left.
 
     Returns True when a task was added. ``arrive`` and ``suffix`` are scratch rows of length
@@ -98,7 +109,8 @@ def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt,
     suffix sums of the path's rewards. With ``warp`` the bid on ``j`` is ``min(gain, cap)``, ``cap`` =
     the robot's bid on the last task of its bundle (the lowest, as bids never rise along a bundle); the
     task added is the one of highest gain among those whose bid outbids. ``warped[0]`` counts the
-    additions in which the cap changed the task added or lowered its bid.
+    additions in which the cap changed the task added or lowered its bid. A gain whose insertion makes
+    the route, back to the depot, longer than ``limit_m`` is multiplied by ``over_limit`` (1: no rule).
     """
     n_tasks = C_t.shape[0]
     added = False
@@ -113,6 +125,7 @@ def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt,
         suffix[length] = 0.0
         for n in range(length - 1, -1, -1):
             suffix[n] = suffix[n + 1] + math.exp(rate * arrive[n])
+        closed = travelled + C_tr[path[i, length - 1], i] if length > 0 else 0.0
         best_gain = -1.0
         best_bid = 0.0
         best_task = NONE
@@ -135,6 +148,11 @@ def _build_bundle(i, capacity, bundle, n_bundle, path, n_path, y, z, held, C_rt,
                     old_leg = C_rt[i, after] if n == 0 else C_t[path[i, n - 1], after]
                     new_legs = (C_rt[i, j] if n == 0 else C_t[path[i, n - 1], j]) + C_t[j, after]
                     gain += suffix[n] * (math.exp(rate * (new_legs - old_leg)) - 1.0)
+                    route_m = closed + new_legs - old_leg
+                else:
+                    route_m = reach + C_tr[j, i]
+                if route_m > limit_m:
+                    gain *= over_limit
                 if gain > gain_j:
                     gain_j = gain
                     at_j = n
@@ -270,10 +288,12 @@ def _release(i, bundle, n_bundle, path, n_path, y, z, held):
 
 
 @njit(cache=True)
-def cbba_round(now, capacity, bundle, n_bundle, path, n_path, y, z, s, held, C_rt, C_t, rate, warp, warped):
+def cbba_round(now, capacity, bundle, n_bundle, path, n_path, y, z, s, held, C_rt, C_t, C_tr, rate, warp, limit_m,
+               over_limit, warped):
     """One synchronous CBBA round (bundle building, consensus, release); True if anything changed.
 
-    ``warp`` turns bid warping on; ``warped[0]`` counts the additions the cap changed.
+    ``warp`` turns bid warping on; ``warped[0]`` counts the additions the cap changed; ``limit_m`` (per
+    robot) and ``over_limit`` are the over-limit rule of :func:`_build_bundle`.
     """
     n_robots = y.shape[0]
     width = bundle.shape[1] + 1
@@ -281,8 +301,8 @@ def cbba_round(now, capacity, bundle, n_bundle, path, n_path, y, z, s, held, C_r
     suffix = np.empty(width)
     changed = False
     for i in range(n_robots):
-        if _build_bundle(i, capacity[i], bundle, n_bundle, path, n_path, y, z, held, C_rt, C_t, rate, warp, arrive,
-                         suffix, warped):
+        if _build_bundle(i, capacity[i], bundle, n_bundle, path, n_path, y, z, held, C_rt, C_t, C_tr, rate, warp,
+                         limit_m[i], over_limit, arrive, suffix, warped):
             changed = True
     before_y = y.copy()
     before_z = z.copy()
@@ -338,7 +358,7 @@ class CBBASolver:
 
         Parameters
         ----------
-        problem : the instance (``max_tasks`` is the bundle length; ``max_distance`` is not used).
+        problem : the instance (``max_tasks`` is the bundle length; ``max_distance`` the over-limit rule's).
         time_limit : failure limit in seconds.
         seed : recorded only (CBBA is deterministic).
 
@@ -353,13 +373,15 @@ class CBBASolver:
         state = _State.empty(problem)
         rate = math.log(problem.discount) / problem.distance_unit
         warped = np.zeros(1, np.int64)
+        limit_m = np.asarray(problem.max_distance, dtype=np.float64)
+        over_limit = OVER_LIMIT_FACTOR if self.settings.over_limit_discount else 1.0
         rounds = 0
         stopped_by = "converged"
         while True:
             rounds += 1
             changed = cbba_round(rounds, state.capacity, state.bundle, state.n_bundle, state.path, state.n_path,
-                                 state.y, state.z, state.s, state.held, problem.C_rt, problem.C_t, rate,
-                                 self.settings.bid_warping, warped)
+                                 state.y, state.z, state.s, state.held, problem.C_rt, problem.C_t, problem.C_tr,
+                                 rate, self.settings.bid_warping, limit_m, over_limit, warped)
             if not changed:
                 break
             if deadline.expired():
