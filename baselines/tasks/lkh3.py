@@ -31,15 +31,28 @@ robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`
 * ``lkh3-minmax``: LKH-3 applies ``MTSP_OBJECTIVE = MINMAX`` only to TSP/ATSP problems (an ADCVRP
   solves identically with and without it), and for those its min-max penalty ignores
   ``MTSP_MAX_SIZE`` (checked: capacity 6 gave a 15-task route), so that objective cannot carry
-  ``max_tasks``. The min-max profile therefore keeps the ADCVRP, starts at the real ``max_distance`` and
-  bisects the route limit between :func:`mrtpp.problem.lower_bound_m` and the best largest route found,
-  one LKH-3 run per step, each run warm-started from the best tour so far (``INITIAL_TOUR_FILE``; the
-  first from :func:`greedy_tour`, without which LKH-3 returned no tour within 10 s at T500R50) and
-  reusing the first run's subgradient penalties (``PI_FILE``). A run that finds nothing within its
-  target raises the floor; once the bracket is ``tolerance_m`` wide the floor drops back to the lower
-  bound (an LKH failure proves nothing). It stops when the budget ``budget_s`` is spent (a run still
-  going then is killed and lost) or the best route is within ``tolerance_m`` of the lower bound. If no
-  run produced a feasible solution, the last tour found is returned as it is (or no routes at all).
+  ``max_tasks``. The min-max profile therefore keeps the ADCVRP and steps the route limit down from
+  the best largest route found towards :func:`mrtpp.problem.lower_bound_m`, one LKH-3 run per step:
+
+  - the first incumbent is :func:`greedy_tour` (13928 m on T200R20-s1-exact), kept until a run beats it
+    (a run at the real 15 km limit returned a worse largest route than its own start);
+  - each run aims at ``target = best - share x (best - bound)`` and starts from the best tour
+    (``INITIAL_TOUR_FILE``); ``share`` starts at 0.5 and halves after every run that finds nothing
+    within its target (never below ``tolerance_m``); a failure proves nothing, so no floor rises;
+  - every run's ``TIME_LIMIT`` is ``run_share`` of the budget, at least ``min_run_s`` (0.5 s of a 10 s
+    budget) with its own seed ``seed + 1 + k``: many seeds' worth of short searches rather than one
+    long run whose tour is lost if it is still going at the deadline;
+  - LKH-3's ``TIME_LIMIT`` is CPU time after reading the problem, so the wall clock decides: each
+    run's limit is cut to what the pace of the previous run (wall seconds per limit second; 2 to 3 on
+    this shared machine) says fits before the deadline, and a run still going then is killed. The
+    problem is printed once: the graphs of all targets share one scale and differ in their start arcs
+    (``scale_m`` of :func:`adcvrp_graph`);
+  - ``subgradient = false``: no subgradient ascent (``SUBGRADIENT = NO``). The ascent took 10 s of CPU
+    on T500R50-s1-exact (0.6 s on T200R20), so at a 10 s budget no run finished there; without it two did.
+
+  It stops at the budget ``budget_s`` (wall time from the start of ``solve``, LKH-3's start-up excluded:
+  the child process is started by ``warm_up``) or when the best route is within ``tolerance_m`` of the
+  lower bound, and returns the best feasible solution (the greedy tour's routes if none was).
 
 ``SEED`` is ``seed + 1`` (LKH reads 0 as "seed from the clock", which is what the released code ran);
 the k-th min-max run uses ``seed + 1 + k``.
@@ -49,6 +62,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -67,13 +81,16 @@ class LKH3Settings:
     ----------
     distance_factor : ``DISTANCE`` is this times each robot's ``max_distance`` (1.5 in the paper).
     max_trials, runs : LKH-3 ``MAX_TRIALS`` and ``RUNS`` of each run.
-    minmax : bisect the route limit (see the module docstring).
+    minmax : step the route limit down towards the lower bound (see the module docstring).
     budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
-    first_run_share : share of the budget the first min-max run may use.
-    tolerance_m : width at which the min-max bisection treats its bracket as closed.
+    run_share, min_run_s : each min-max run's ``TIME_LIMIT`` is ``run_share`` of the budget, at least
+        ``min_run_s`` seconds (the last run gets what is left).
+    tolerance_m : the smallest step of the min-max target below the best largest route, in metres.
     own_depot : enforce returns to the robot's own depot with arc offsets (see the module docstring).
     greedy_start : paper profile: start LKH-3 from :func:`greedy_tour` instead of from scratch (the
         min-max profile always does).
+    subgradient : run LKH-3's subgradient ascent for its candidate sets (once per min-max search, its
+        penalties reused through ``PI_FILE``); ``False`` is ``SUBGRADIENT = NO``.
     """
 
     distance_factor: float = 1.5
@@ -81,14 +98,16 @@ class LKH3Settings:
     runs: int = 1
     minmax: bool = False
     budget_s: float | None = None
-    first_run_share: float = 0.3
+    run_share: float = 0.05
+    min_run_s: float = 0.25
     tolerance_m: float = 1.0
     own_depot: bool = True
     greedy_start: bool = False
+    subgradient: bool = True
 
 
 PAPER = LKH3Settings(own_depot=False)
-MINMAX = LKH3Settings(distance_factor=1.0, minmax=True, budget_s=10.0)
+MINMAX = LKH3Settings(distance_factor=1.0, minmax=True, budget_s=10.0, subgradient=False)
 
 
 @dataclass(frozen=True)
@@ -120,11 +139,15 @@ def route_bound_m(problem: Problem) -> int:
     return int(math.ceil(problem.C_rt.max() + (legs - 1) * problem.C_t.max() + problem.C_tr.max())) + legs + 1
 
 
-def adcvrp_graph(problem: Problem, limit_m: np.ndarray, own_depot: bool = True) -> ADCVRPGraph:
+def adcvrp_graph(problem: Problem, limit_m: np.ndarray, own_depot: bool = True,
+                 scale_m: np.ndarray | None = None) -> ADCVRPGraph:
     """Build the ADCVRP transform for per-robot route limits ``limit_m`` (metres, may be inf).
 
     ``own_depot`` adds the offsets of the module docstring that make a route return to its own robot's
     depot; without them the graph is the released transform (any return node closes any route).
+    ``scale_m`` (default ``limit_m``; a limit above it is lowered to it) sets ``L``, ``M`` and
+    ``DISTANCE``: graphs of the same scale differ in the start arcs alone (the min-max search relies on
+    it to print the problem once and to reuse one set of subgradient penalties).
 
     A limit is lowered by 0.5 m per leg so that a route within it in rounded metres is within it in
     real metres too; limits above :func:`route_bound_m` are clipped to it. LKH-3 mishandles an ADCVRP
@@ -135,12 +158,10 @@ def adcvrp_graph(problem: Problem, limit_m: np.ndarray, own_depot: bool = True) 
     V = max(R, 2)
     capacity = np.zeros(V, dtype=np.int64)
     capacity[:R] = np.minimum(problem.max_tasks, T)
-    limits = np.zeros(V, dtype=np.int64)
-    slack = 0.5 * (capacity[:R] + 1)
-    bound = route_bound_m(problem)
-    limits[:R] = np.minimum(np.floor(np.asarray(limit_m, dtype=np.float64) - slack), bound)
-    limits = np.maximum(limits, 0)
-    largest = int(limits.max())
+    limits = _integer_limits(problem, limit_m, V)
+    if scale_m is not None:
+        limits = np.minimum(limits, _integer_limits(problem, scale_m, V))
+    largest = int(limits.max() if scale_m is None else _integer_limits(problem, scale_m, V).max())
     step = largest + 1 if own_depot else 0
     distance = V * step + largest
     forbidden = 2 * distance + 1
@@ -161,6 +182,15 @@ def adcvrp_graph(problem: Problem, limit_m: np.ndarray, own_depot: bool = True) 
     demands[starts] = capacity.max() - capacity
     precision = int(max(1, min(100, 10**9 // forbidden)))
     return ADCVRPGraph(weights, distance, int(capacity.max()), demands, precision, V)
+
+
+def _integer_limits(problem: Problem, limit_m: np.ndarray, vehicles: int) -> np.ndarray:
+    """Per-vehicle route limits of :func:`adcvrp_graph` in integer metres (0 for an idle vehicle)."""
+    R = problem.n_robots
+    slack = 0.5 * (np.minimum(problem.max_tasks, problem.n_tasks) + 1)
+    limits = np.zeros(vehicles, dtype=np.int64)
+    limits[:R] = np.minimum(np.floor(np.asarray(limit_m, dtype=np.float64) - slack), route_bound_m(problem))
+    return np.maximum(limits, 0)
 
 
 def adcvrp_text(problem: Problem, graph: ADCVRPGraph) -> str:
@@ -255,22 +285,35 @@ class LKH3Solver:
     def __init__(self, **settings) -> None:
         self.settings = replace(self.profile, **settings)
         self.params = asdict(self.settings)
+        self._session: lkh_runner.LKHSession | None = None
 
-    def _run(self, problem: Problem, limit_m: np.ndarray, seed: int, run_s: float, timeout_s: float,
-             start: TourRoutes | None = None, pi_file: Path | None = None, greedy_start: bool = False) -> TourRoutes:
-        graph = adcvrp_graph(problem, limit_m, own_depot=self.settings.own_depot)
+    def warm_up(self) -> None:
+        """Start the LKH-3 child process (elkai imported), so that no timed solve pays for it."""
+        self._lkh().start()
+
+    def _lkh(self) -> lkh_runner.LKHSession:
+        if self._session is None:
+            self._session = lkh_runner.LKHSession()
+        return self._session
+
+    def _params(self, graph: ADCVRPGraph, seed: int, run_s: float, pi_file: Path | None = None) -> dict:
         params = {"SPECIAL": True, "MAX_TRIALS": self.settings.max_trials, "RUNS": self.settings.runs,
                   "SEED": seed + 1, "PRECISION": graph.precision, "TRACE_LEVEL": 0,
                   "TIME_LIMIT": f"{max(run_s, 0.01):.3f}"}
-        if pi_file is not None:
+        if not self.settings.subgradient:
+            params["SUBGRADIENT"] = "NO"
+        elif pi_file is not None:
             params["PI_FILE"] = pi_file
+        return params
+
+    def _run(self, problem: Problem, text: str, params: dict, timeout_s: float, vehicles: int,
+             initial: tuple[int, ...] | None) -> TourRoutes:
         # A tour names depot copies above DIMENSION (elkai does); one that repeats the depot id cannot seed a run.
-        initial = start.tour if start is not None and len(set(start.tour)) == len(start.tour) else None
-        if initial is None and greedy_start:
-            initial = greedy_tour(problem, graph.vehicles)
-        job = lkh_runner.LKHJob(problem.name, adcvrp_text(problem, graph), params, initial)
-        tour = lkh_runner.solve([job], timeout_s=timeout_s)[0]
-        return routes_from_tour(tour, problem.n_robots, problem.n_tasks, graph.vehicles)
+        if initial is not None and len(set(initial)) != len(initial):
+            initial = None
+        job = lkh_runner.LKHJob(problem.name, text, params, initial)
+        tour = self._lkh().solve([job], timeout_s=timeout_s)[0]
+        return routes_from_tour(tour, problem.n_robots, problem.n_tasks, vehicles)
 
     def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
         """Solve the transform with LKH-3 (in a child process) and map the tour back to routes.
@@ -292,65 +335,70 @@ class LKH3Solver:
         if s.minmax:
             with tempfile.TemporaryDirectory(prefix="mrtpp-lkh3-") as keep:
                 return self._minmax(problem, limit_m, seed, deadline, info, Path(keep) / "pi.txt")
-        found = self._run(problem, limit_m, seed, deadline.remaining_s(), deadline.kill_in_s(),
-                          greedy_start=s.greedy_start)
+        graph = adcvrp_graph(problem, limit_m, own_depot=s.own_depot)
+        initial = greedy_tour(problem, graph.vehicles) if s.greedy_start else None
+        found = self._run(problem, adcvrp_text(problem, graph), self._params(graph, seed, deadline.remaining_s()),
+                          deadline.kill_in_s(), graph.vehicles, initial)
         return Solution(found.routes, {**info, "lkh_calls": 1, "wrong_returns": found.wrong_returns,
                                        "unattached_tasks": found.unattached})
 
     def _minmax(self, problem: Problem, limit_m: np.ndarray, seed: int, deadline: Deadline, info: dict,
                 pi_file: Path) -> Solution:
-        """The min-max search of the module docstring, run until the budget ends.
+        """The min-max descent of the module docstring, run until the budget ends.
 
-        The first run's subgradient node penalties go to ``pi_file`` and every later run reads them
-        back (the graphs differ only in the start arcs), so the ascent runs once.
-
-        The first run starts from :func:`greedy_tour` with the robots' limits; should it return no
-        tour, the next runs have no limit (any tour can seed a run) until one comes back; until a
-        solution is feasible, runs have the robots' limits again; from then on the bisection target.
+        The problem is printed once, at the robots' own limits; each run changes only its start arcs
+        (the ``scale_m`` of :func:`adcvrp_graph`) and reads the first run's subgradient penalties back
+        from ``pi_file``, so the ascent runs once. The wall clock, not LKH's own (CPU time after reading
+        the problem), ends the search: each run's ``TIME_LIMIT`` is cut to what the pace of the runs so
+        far says fits before the deadline, and a run still going at the deadline is killed and lost.
         """
         s = self.settings
         bound = lower_bound_m(problem)
-        best: TourRoutes | None = None
-        start: TourRoutes | None = None
-        high, low = math.inf, bound
+        scale = adcvrp_graph(problem, limit_m, own_depot=s.own_depot)
+        head, _, rest = adcvrp_text(problem, scale).partition("EDGE_WEIGHT_SECTION\n")
+        tail = rest.partition("\n")[2]
+        greedy = routes_from_tour(list(greedy_tour(problem, scale.vehicles)), problem.n_robots, problem.n_tasks,
+                                  scale.vehicles)
+        first = evaluate(problem, Solution(greedy.routes))
+        best, high = (greedy, first.max_distance_m) if first.feasible else (None, math.inf)
+        start = greedy
+        share = 0.5  # of the gap between the best largest route and the lower bound: the next step
+        run_s = max(s.min_run_s, s.run_share * (deadline.stop_at - deadline.start))
+        pace = 1.0  # wall seconds per second of TIME_LIMIT, as the last run went
         runs = improved = 0
         while True:
-            if deadline.expired():
-                stopped_by = deadline.reason
-                break
             if high - bound <= s.tolerance_m:
                 stopped_by = "lower bound reached"
                 break
-            if start is None or not math.isfinite(high):
-                limits = limit_m if start is not None or runs == 0 else np.full(problem.n_robots, math.inf)
-                run_s = s.first_run_share * deadline.remaining_s()
-            else:
-                if high - low <= s.tolerance_m:
-                    low = bound
-                target = 0.5 * (low + high)
-                limits = np.minimum(limit_m, target)
-                run_s = deadline.remaining_s() / max(1.0, math.log2((high - low) / s.tolerance_m))
-            # LKH times TIME_LIMIT on its own clock from after reading the problem; the kill is wall-clock
-            timeout_s = min(deadline.remaining_s() + 0.5 * run_s, deadline.kill_in_s())
+            left_s = deadline.remaining_s()
+            if left_s <= 0.0:
+                stopped_by = deadline.reason
+                break
+            target = high - max(share * (high - bound), s.tolerance_m) if math.isfinite(high) else math.inf
+            graph = adcvrp_graph(problem, np.minimum(limit_m, target), s.own_depot, scale_m=limit_m)
+            text = head + "EDGE_WEIGHT_SECTION\n" + " ".join(map(str, graph.weights[0].tolist())) + "\n" + tail
+            limit_s = max(0.01, min(run_s, left_s / pace))
+            begun = time.perf_counter()
             try:
-                found = self._run(problem, limits, seed + runs, run_s, timeout_s, start, pi_file, greedy_start=True)
+                found = self._run(problem, text, self._params(graph, seed + runs, limit_s, pi_file),
+                                  min(left_s, deadline.kill_in_s()), graph.vehicles, start.tour)
             except lkh_runner.LKHTimeout:
                 stopped_by = f"{deadline.reason} (last run stopped)"
                 break
+            pace = (time.perf_counter() - begun) / limit_s
             runs += 1
             trial = evaluate(problem, Solution(found.routes))
-            if trial.feasible and trial.max_distance_m < high:
+            if trial.feasible and trial.complete and trial.max_distance_m < high:
                 best = start = found
                 high = trial.max_distance_m
                 improved += 1
             elif math.isfinite(high):
-                low = target
-            elif found.tour:
-                start = found
-        chosen = best or start or TourRoutes([[] for _ in range(problem.n_robots)], 0, 0, ())
+                share *= 0.5
+        chosen = best or greedy
         return Solution(chosen.routes, {**info, "lkh_calls": runs, "improving_runs": improved,
                                         "feasible_found": best is not None, "stopped_by": stopped_by,
-                                        "wrong_returns": chosen.wrong_returns, "unattached_tasks": chosen.unattached})
+                                        "run_limit_s": run_s, "wrong_returns": chosen.wrong_returns,
+                                        "unattached_tasks": chosen.unattached})
 
 
 class LKH3MinMaxSolver(LKH3Solver):
