@@ -482,6 +482,8 @@ def _reproduce_paths(tests: Optional[int], maps: list[str], results_dir: Path) -
 @app.command()
 def report(
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder with runs.sqlite."),
+    verify: int = typer.Option(0, "--verify", metavar="N", help="Also rerun up to N stored deterministic runs "
+                               "per grid and check they give the same routes (exit 1 if not)."),
 ) -> None:
     """Rebuild every table and plot from the results store, without rerunning anything; list its grids."""
     from mrtpp.bench.config import config_from_dict
@@ -501,6 +503,27 @@ def report(
         written = build_report(name, config, rows, results_dir, best)
         out.print(f"{name}: {len(grid_rows(config, rows))} runs; map {config.map}, {config.planner}, limit "
                   f"{config.time_limit_s:g} s, budget {config.budget_s:g} s -> " + ", ".join(str(p) for p in written))
+    if verify > 0:
+        _verify_grids(grids, rows, verify, results_dir)
+
+
+def _verify_grids(grids: dict, rows: list[dict], sample: int, results_dir: Path) -> None:
+    """``report --verify``: rerun stored deterministic runs of every grid; exit 1 on any difference."""
+    from mrtpp.bench.config import config_from_dict
+    from mrtpp.bench.verify import verify
+
+    failed = checked = 0
+    for name, data in sorted(grids.items()):
+        def on_check(check, grid=name):
+            out.print(f"verify {grid}: {check.instance} t{check.trial} {check.solver}: "
+                      f"{'same' if check.same else 'DIFFERENT'} ({check.detail})")
+        checks = verify(config_from_dict(data), rows, sample=sample, cache_dir=results_dir / "cache",
+                        workers=os.cpu_count() or 1, on_check=on_check)
+        checked += len(checks)
+        failed += sum(not c.same for c in checks)
+    out.print(f"verify: {checked - failed} of {checked} reruns gave the stored routes")
+    if failed:
+        raise typer.Exit(1)
 
 
 @store_app.command("upgrade")

@@ -1,0 +1,71 @@
+"""``mrtpp report --verify N``: rerun stored deterministic runs and check they give the same routes.
+
+A stored run is deterministic when its solver is not an anytime search (whose result depends on how far
+its wall-clock budget got) and it answered (``ok`` or ``infeasible``). The rerun rebuilds the same
+problem (same draw, the cached matrices, the same limits), solves it in an isolated child with the same
+settings and seed, exactly as the benchmark did, and compares the routes. Rows are sampled round-robin
+over solvers, instances and trials so a small ``N`` still touches every solver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import zip_longest
+from pathlib import Path
+from typing import Callable
+
+from mrtpp import registry
+from mrtpp.bench.config import BenchConfig
+from mrtpp.bench.executors import LocalExecutor
+from mrtpp.bench.runner import pending_jobs
+from mrtpp.report.build import grid_rows
+
+ANSWERED = ("ok", "infeasible")
+
+
+@dataclass(frozen=True)
+class Check:
+    """One rerun: the stored row's key, whether the routes came back the same, and what differed."""
+
+    instance: str
+    trial: int
+    solver: str
+    same: bool
+    detail: str
+
+
+def deterministic_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
+    """The grid's answered runs of solvers that are not anytime searches, interleaved by solver."""
+    anytime = {e.label for e in config.solvers if getattr(registry.task_solver(e.name), "anytime", False)}
+    per_solver: dict[str, list[dict]] = {}
+    for row in grid_rows(config, rows):
+        if row["status"] in ANSWERED and row["solver"] not in anytime:
+            per_solver.setdefault(row["solver"], []).append(row)
+    order = [sorted(mine, key=lambda r: (r["trial"], r["instance"])) for mine in per_solver.values()]
+    return [row for batch in zip_longest(*order) for row in batch if row is not None]
+
+
+def verify(config: BenchConfig, rows: list[dict], *, sample: int, cache_dir: Path | None, workers: int,
+           on_check: Callable[[Check], None] | None = None) -> list[Check]:
+    """Rerun up to ``sample`` of :func:`deterministic_rows` one at a time; return every comparison."""
+    chosen = deterministic_rows(config, rows)[:sample]
+    keys = {(r["instance"], r["trial"], r["solver"], r["config_hash"]) for r in grid_rows(config, rows)}
+    stored = {(r["instance"], r["trial"], r["solver"], r["config_hash"]): r for r in chosen}
+    jobs = pending_jobs(config, keys - set(stored), cache_dir=cache_dir, workers=workers)
+    checks = []
+
+    def finished(job, outcome) -> None:
+        row = stored[job.key]
+        if outcome.status != "returned":
+            check = Check(job.instance, job.trial, job.entry.label, False, f"rerun {outcome.status}: {outcome.error}")
+        elif outcome.routes == row["routes"]:
+            check = Check(job.instance, job.trial, job.entry.label, True, "same routes")
+        else:
+            moved = sum(a != b for a, b in zip_longest(outcome.routes, row["routes"]))
+            check = Check(job.instance, job.trial, job.entry.label, False, f"{moved} route(s) differ")
+        checks.append(check)
+        if on_check:
+            on_check(check)
+
+    LocalExecutor(1).run(jobs, config, finished)
+    return checks
