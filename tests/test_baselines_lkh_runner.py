@@ -86,3 +86,68 @@ def test_a_run_past_its_allowance_is_killed():
 def test_backend_says_which_lkh_runs():
     backend = lkh_runner.lkh_backend()
     assert backend.startswith("elkai 2.") or backend.startswith("LKH executable at ")
+
+
+ADCVRP = """NAME : two
+TYPE : ADCVRP
+DIMENSION : 7
+CAPACITY : 2
+DISTANCE : 100
+VEHICLES : 2
+EDGE_WEIGHT_TYPE : EXPLICIT
+EDGE_WEIGHT_FORMAT : FULL_MATRIX
+EDGE_WEIGHT_SECTION
+0 0 0 999 999 999 999
+999 0 999 5 5 999 0
+999 999 0 5 5 0 999
+999 999 999 0 3 5 5
+999 999 999 3 0 5 5
+0 999 999 999 999 0 999
+0 999 999 999 999 999 0
+DEMAND_SECTION
+1 0
+2 0
+3 0
+4 1
+5 1
+6 0
+7 0
+DEPOT_SECTION
+1
+-1
+EOF
+"""
+
+
+def adcvrp_job(seed: int) -> LKHJob:
+    return LKHJob("two", ADCVRP, {"RUNS": 1, "SEED": seed})
+
+
+@needs_elkai
+def test_one_session_child_solves_many_adcvrp_problems():
+    # elkai keeps state between calls (a second ADCVRP in one process crashed it): each call runs in a fork
+    with lkh_runner.LKHSession() as session:
+        session.start()
+        child = session._child.pid
+        for seed in (1, 2, 3):
+            [tour] = session.solve([adcvrp_job(seed)], timeout_s=30.0)
+            assert {4, 5} <= set(tour)
+        assert session._child.pid == child
+
+
+@needs_elkai
+def test_a_session_survives_a_crash_and_a_timeout_in_the_same_child():
+    rng = np.random.default_rng(0)
+    slow = LKHJob("slow", lkh_runner.tsplib_problem("slow", "ATSP", rng.integers(1, 10_000, (400, 400))),
+                  {"RUNS": 5, "MAX_TRIALS": 10_000})
+    crash = LKHJob("truncated", "NAME : truncated\nTYPE : ATSP\n", {"RUNS": 1})
+    good = LKHJob("square", lkh_runner.tsplib_problem("square", "ATSP", SQUARE), {"RUNS": 1})
+    with lkh_runner.LKHSession() as session:
+        session.start()
+        child = session._child.pid
+        with pytest.raises(LKHTimeout):
+            session.solve([slow], timeout_s=0.2)
+        with pytest.raises(LKHError, match="crashed with SIGSEGV while solving truncated"):
+            session.solve([crash], timeout_s=30.0)
+        assert len(session.solve([good], timeout_s=30.0)[0]) == 4
+        assert session._child.pid == child

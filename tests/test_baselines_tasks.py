@@ -383,3 +383,36 @@ def test_lkh3_paper_profile_can_start_from_the_greedy_tour(shared_dir):
     solution = LKH3Solver(max_trials=50, greedy_start=True).solve(problem, time_limit=60.0, seed=0)
     assert solution.info["greedy_start"] is True
     assert evaluate(problem, solution).complete
+
+
+def test_cbba_applies_the_auctions_over_limit_rule_by_default():
+    # robot 0 reaches the third task first, but only past its 5 m limit; robot 1 (limit 10 m) is in reach
+    robots = np.array([[0.0, 0.0], [7.0, 0.0]])
+    tasks = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])
+    C_rt = np.abs(robots[:, None, 0] - tasks[None, :, 0])
+    C_t = np.abs(tasks[:, None, 0] - tasks[None, :, 0])
+    problem = Problem.from_matrices("over-limit", robots, tasks, C_rt, C_t, C_rt.T.copy(), max_tasks=3,
+                                    max_distance=np.array([5.0, 10.0]), distance_unit=1.0)
+    ruled = CBBASolver().solve(problem, time_limit=60.0, seed=0)
+    released = CBBASolver(over_limit_discount=False).solve(problem, time_limit=60.0, seed=0)
+    assert ruled.routes == [[0, 1], [2]] and evaluate(problem, ruled).feasible
+    assert released.routes == [[0, 1, 2], []] and not evaluate(problem, released).feasible
+
+
+def test_balanced_insertion_places_every_task_once_within_the_limits(shared_dir):
+    from baselines.tasks.balanced_insertion import balanced_insertion
+
+    for name in ("T30R5-s2-exact", "T200R20-s1-exact"):
+        problem = load_problem(shared_dir / f"fixtures/auction/{name}.json")
+        routes = balanced_insertion(problem)
+        assert sorted(itertools.chain.from_iterable(routes)) == list(range(problem.n_tasks))
+        evaluation = evaluate(problem, Solution(routes))
+        assert structural(evaluation.violations) == []
+        assert evaluation.max_distance_m < 1.02 * lower_bound_m(problem)
+
+
+def test_ortools_minmax_starts_from_its_own_balanced_insertion():
+    problem = euclidean_problem(3, n_robots=4, n_tasks=30, max_tasks=10)
+    solution = ORToolsMinMaxSolver(budget_s=0.5).solve(problem, time_limit=30.0, seed=0)
+    assert solution.info["start_read"] and solution.info["first_solution"] == "BALANCED_INSERTION"
+    assert evaluate(problem, solution).feasible

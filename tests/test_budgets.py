@@ -1,0 +1,71 @@
+"""Anytime solvers spend their search budget as wall time from the start of ``solve`` and then return.
+
+The budget is the behaviour under test, so these tests measure it, with generous slack for a loaded
+machine (1 s must come back within [0.9, 1.2] s). One-time costs (elkai's interpreter, compiled kernels)
+are paid in ``warm_up`` before the clock starts, as the benchmark's child process does.
+"""
+
+import time
+
+import pytest
+
+from mrtpp import registry
+from mrtpp.problem import evaluate, load_problem
+
+ANYTIME = sorted(name for name in ("ortools-minmax", "lkh3-minmax")
+                 if getattr(registry.task_solver(name), "anytime", False))
+
+
+def timed_solve(name: str, problem, budget_s: float, seed: int = 0):
+    solver = registry.task_solver(name)(budget_s=budget_s)
+    solver.warm_up()
+    begin = time.perf_counter()
+    solution = solver.solve(problem, time_limit=60.0, seed=seed)
+    return solution, time.perf_counter() - begin
+
+
+def test_both_min_max_profiles_are_anytime_searches():
+    assert ANYTIME == ["lkh3-minmax", "ortools-minmax"]
+
+
+@pytest.mark.parametrize("name", ANYTIME)
+@pytest.mark.parametrize("fixture", ["T200R20-s1-exact", "T500R50-s1-exact"])
+def test_a_one_second_budget_returns_after_about_one_second(name, fixture, shared_dir):
+    problem = load_problem(shared_dir / f"fixtures/auction/{fixture}.json")
+    for seed in (0, 1):
+        solution, took_s = timed_solve(name, problem, 1.0, seed)
+        assert 0.9 <= took_s <= 1.2, f"{name} on {fixture} returned after {took_s:.3f} s"
+        assert evaluate(problem, solution).feasible
+
+
+def test_lkh3_minmax_keeps_its_greedy_start_when_no_run_finishes(shared_dir):
+    from baselines.tasks import lkh3
+
+    problem = load_problem(shared_dir / "fixtures/auction/T500R50-s1-exact.json")
+    solution, took_s = timed_solve("lkh3-minmax", problem, 0.3)
+    graph = lkh3.adcvrp_graph(problem, problem.max_distance)
+    greedy = lkh3.routes_from_tour(list(lkh3.greedy_tour(problem, graph.vehicles)), problem.n_robots,
+                                   problem.n_tasks, graph.vehicles)
+    assert took_s <= 0.45
+    assert evaluate(problem, solution).feasible
+    assert evaluate(problem, solution).max_distance_m <= evaluate(problem, type(solution)(greedy.routes)).max_distance_m
+
+
+def test_lkh3_minmax_runs_every_call_in_the_child_started_by_warm_up(shared_dir):
+    from baselines.tasks.lkh3 import LKH3MinMaxSolver
+
+    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+    solver = LKH3MinMaxSolver(budget_s=3.0)
+    solver.warm_up()
+    child = solver._session._child.pid
+    first = solver.solve(problem, time_limit=60.0, seed=0)
+    second = solver.solve(problem, time_limit=60.0, seed=1)
+    assert first.info["lkh_calls"] + second.info["lkh_calls"] >= 1
+    assert solver._session._child.pid == child  # runs, and a run killed at the deadline, kept the child
+
+
+def test_ortools_minmax_counts_model_building_in_its_budget(shared_dir):
+    problem = load_problem(shared_dir / "fixtures/auction/T500R50-s1-exact.json")
+    solution, took_s = timed_solve("ortools-minmax", problem, 2.0)
+    assert 1.8 <= took_s <= 2.4
+    assert solution.info["search_limit_s"] < 2.0
