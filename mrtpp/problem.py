@@ -18,7 +18,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from mrtpp.errors import InputError
+from mrtpp.errors import InputError, shown
 
 PROBLEM_FORMAT = "mrtpp-problem/1"
 SOLUTION_FORMAT = "mrtpp-solution/1"
@@ -26,6 +26,7 @@ SOLUTION_FORMAT = "mrtpp-solution/1"
 _REQUIRED_KEYS = ("format", "name", "robots", "tasks", "max_tasks", "max_distance", "discount", "distance_unit")
 _OPTIONAL_KEYS = ("costs", "map", "expected")
 _COST_KEYS = {"robot_task": "C_rt", "task_task": "C_t", "task_robot": "C_tr"}
+_INT64_END = 2.0 ** 63
 _SOLUTION_REQUIRED_KEYS = ("format", "routes")
 _SOLUTION_RECORDED_KEYS = ("solver", "problem", "distances", "max_distance", "total_distance", "feasible",
                            "violations", "solve_time_s", "lower_bound_m", "info")
@@ -119,14 +120,14 @@ class Problem:
         limit = _per_robot_lengths(max_distance, n_robots, source, "max_distance")
         discount_value = _scalar(discount, source, "discount")
         if not 0.0 < discount_value < 1.0:
-            raise InputError(f"{source}: discount: expected a number in (0, 1), got {discount!r}")
+            raise InputError(f"{source}: discount: expected a number in (0, 1), got {shown(discount)}")
         unit = _scalar(distance_unit, source, "distance_unit")
         if not (math.isfinite(unit) and unit > 0.0):
-            raise InputError(f"{source}: distance_unit: expected a positive length, got {distance_unit!r}")
+            raise InputError(f"{source}: distance_unit: expected a positive length, got {shown(distance_unit)}")
         if not isinstance(name, str):
-            raise InputError(f"{source}: name: expected a string, got {name!r}")
+            raise InputError(f"{source}: name: expected a string, got {shown(name)}")
         if map is not None and not isinstance(map, str):
-            raise InputError(f"{source}: map: expected a map name or null, got {map!r}")
+            raise InputError(f"{source}: map: expected a map name or null, got {shown(map)}")
         return cls(name, _frozen(robot_xy), _frozen(task_xy), _frozen(matrices["C_rt"]), _frozen(matrices["C_t"]),
                    _frozen(matrices["C_tr"]), _frozen(capacity), _frozen(limit), discount_value, unit, map)
 
@@ -252,8 +253,11 @@ def lower_bound_m(problem: Problem) -> float:
 
 def _scalar(value: Any, source: str, item: str) -> float:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real):
-        raise InputError(f"{source}: {item}: expected a number, got {value!r}")
-    return float(value)
+        raise InputError(f"{source}: {item}: expected a number, got {shown(value)}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise InputError(f"{source}: {item}: expected a number, got an integer beyond the float range") from None
 
 
 def _numbers(value: Any) -> np.ndarray | None:
@@ -310,8 +314,8 @@ def _per_robot_ints(value: Any, n_robots: int, source: str, item: str) -> np.nda
     out = np.empty(n_robots, dtype=np.int64)
     for robot, entry in enumerate(_per_robot(value, n_robots, source, item)):
         number = _scalar(entry, source, item)
-        if not (math.isfinite(number) and number == int(number) and number >= 1):
-            raise InputError(f"{source}: {item}: expected a positive integer, got {entry!r}")
+        if not (math.isfinite(number) and number == int(number) and 1 <= number < _INT64_END):
+            raise InputError(f"{source}: {item}: expected a positive integer below 2**63, got {shown(entry)}")
         out[robot] = int(number)
     return out
 
@@ -321,7 +325,7 @@ def _per_robot_lengths(value: Any, n_robots: int, source: str, item: str) -> np.
     for robot, entry in enumerate(_per_robot(value, n_robots, source, item)):
         number = math.inf if entry is None else _scalar(entry, source, item)
         if math.isnan(number) or number <= 0.0:
-            raise InputError(f"{source}: {item}: expected a positive length or null, got {entry!r}")
+            raise InputError(f"{source}: {item}: expected a positive length or null, got {shown(entry)}")
         out[robot] = number
     return out
 
@@ -344,7 +348,7 @@ def problem_from_dict(data: Any, source: str, costs: Mapping[str, Any] | None = 
     if not isinstance(data, dict):
         raise InputError(f"{source}: expected a JSON object")
     if data.get("format") != PROBLEM_FORMAT:
-        raise InputError(f"{source}: format: expected '{PROBLEM_FORMAT}', got {data.get('format')!r}")
+        raise InputError(f"{source}: format: expected '{PROBLEM_FORMAT}', got {shown(data.get('format'))}")
     unknown = sorted(set(data) - set(_REQUIRED_KEYS) - set(_OPTIONAL_KEYS))
     if unknown:
         raise InputError(f"{source}: unknown key {', '.join(repr(k) for k in unknown)}")
@@ -354,7 +358,7 @@ def problem_from_dict(data: Any, source: str, costs: Mapping[str, Any] | None = 
     matrices = data.get("costs", costs)
     if matrices is None:
         if data.get("map") is not None:
-            raise InputError(f"{source}: costs: absent; build the matrices for map {data['map']!r} "
+            raise InputError(f"{source}: costs: absent; build the matrices for map {shown(data['map'])} "
                              f"with `mrtpp matrix`")
         raise InputError(f"{source}: missing key 'costs' (or a 'map' to build them on)")
     if not isinstance(matrices, Mapping):
@@ -470,11 +474,11 @@ def _routes(value: Any, source: str) -> list[list[int]]:
         raise InputError(f"{source}: routes: expected a list of routes, one list of task ids per robot")
     for robot, route in enumerate(value):
         if not isinstance(route, list):
-            raise InputError(f"{source}: routes[{robot}]: expected a list of task ids, got {route!r}")
+            raise InputError(f"{source}: routes[{robot}]: expected a list of task ids, got {shown(route)}")
         for position, task in enumerate(route):
             if isinstance(task, bool) or not isinstance(task, int) or task < 0:
                 raise InputError(f"{source}: routes[{robot}][{position}]: expected a non-negative integer "
-                                 f"task id, got {task!r}")
+                                 f"task id, got {shown(task)}")
     return [list(route) for route in value]
 
 
@@ -502,7 +506,7 @@ def solution_from_dict(data: Any, source: str, problem: Problem | None = None) -
     if not isinstance(data, dict):
         raise InputError(f"{source}: expected a JSON object")
     if data.get("format") != SOLUTION_FORMAT:
-        raise InputError(f"{source}: format: expected '{SOLUTION_FORMAT}', got {data.get('format')!r}")
+        raise InputError(f"{source}: format: expected '{SOLUTION_FORMAT}', got {shown(data.get('format'))}")
     unknown = sorted(set(data) - set(_SOLUTION_REQUIRED_KEYS) - set(_SOLUTION_RECORDED_KEYS))
     if unknown:
         raise InputError(f"{source}: unknown key {', '.join(repr(k) for k in unknown)}")

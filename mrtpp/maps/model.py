@@ -20,7 +20,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from mrtpp.errors import InputError
+from mrtpp.errors import InputError, shown
 
 FORMAT = "mrtpp-map/1"
 MAPS_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "maps"
@@ -118,6 +118,10 @@ def load_map(spec: str | os.PathLike) -> PolygonMap:
     except json.JSONDecodeError as err:
         where = f"{err.msg} at line {err.lineno} column {err.colno}"
         raise InputError(f"{source}: malformed JSON ({where})") from None
+    except RecursionError:
+        raise InputError(f"{source}: malformed JSON (nested too deeply to decode)") from None
+    except ValueError as err:  # an integer of more digits than Python converts
+        raise InputError(f"{source}: malformed JSON ({err})") from None
     return map_from_dict(data, source)
 
 
@@ -144,7 +148,7 @@ def map_from_dict(data: dict, source: str) -> PolygonMap:
     if "format" not in data:
         raise InputError(f"{source}: missing key 'format' (expected '{FORMAT}')")
     if data["format"] != FORMAT:
-        raise InputError(f"{source}: unknown format {data['format']!r} (expected '{FORMAT}')")
+        raise InputError(f"{source}: unknown format {shown(data['format'])} (expected '{FORMAT}')")
     unknown = sorted(set(data) - set(_REQUIRED_KEYS) - set(_OPTIONAL_KEYS))
     if unknown:
         raise InputError(f"{source}: unknown key {unknown[0]!r}")
@@ -199,12 +203,20 @@ def _is_number(value: object) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _is_finite(value: int | float) -> bool:
+    """Is the number a finite float64? An integer beyond the float range is not."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _rectangle(value: object, label: str, source: str) -> tuple[float, float, float, float]:
     if not isinstance(value, list) or len(value) != 4 or not all(_is_number(v) for v in value):
         raise InputError(f"{source}: {label} must be 4 numbers [xmin, ymin, xmax, ymax]")
-    xmin, ymin, xmax, ymax = (float(v) for v in value)
-    if not all(math.isfinite(v) for v in (xmin, ymin, xmax, ymax)):
+    if not all(_is_finite(v) for v in value):
         raise InputError(f"{source}: {label} has a non-finite coordinate")
+    xmin, ymin, xmax, ymax = (float(v) for v in value)
     if not (xmin < xmax and ymin < ymax):
         raise InputError(f"{source}: {label} must have xmin < xmax and ymin < ymax, got {list(value)}")
     return xmin, ymin, xmax, ymax
@@ -217,7 +229,10 @@ def _vertices(item: object, index: int, source: str) -> np.ndarray:
     for k, vertex in enumerate(item):
         if not isinstance(vertex, list) or len(vertex) != 2 or not all(_is_number(v) for v in vertex):
             raise InputError(f"{source}: obstacle {index} vertex {k} is not a pair of numbers [x, y]")
-    v = np.array(item, dtype=np.float64).reshape(-1, 2)
+    try:
+        v = np.array(item, dtype=np.float64).reshape(-1, 2)
+    except OverflowError:  # an integer beyond the float range, as infinite as a float
+        v = np.array([[c if _is_finite(c) else math.inf for c in vertex] for vertex in item]).reshape(-1, 2)
     bad = ~np.isfinite(v).all(axis=1)
     if bad.any():
         vertex = int(np.argmax(bad))
