@@ -194,3 +194,23 @@ def test_train_writes_weights_the_planner_runs(small, tmp_path):
     ours = NeuralAStarPlanner(pmap, 0.25, 0.25, weights=str(tmp_path / "ours.npz"))
     path = ours.plan(starts[0], goals[0])
     assert path is not None and path.length_m >= optimum[0] - 1e-6
+
+
+def test_evaluate_scores_the_authors_weights_without_torch():
+    from mrtpp.neural.train import TrainingConfig, evaluate_weights
+
+    config = TrainingConfig(maps=("small",), samples=2, validation=4, crop=16, seed=5)
+    metrics = evaluate_weights("authors", config, 4)
+    assert 0.0 <= metrics["exp"] <= 1.0 and 0.0 <= metrics["opt"] <= 1.0
+    assert metrics["hmean"] <= max(metrics["exp"], metrics["opt"]) + 1e-9
+
+
+def test_cli_convert_writes_a_loadable_archive(shared_dir, tmp_path):
+    from typer.testing import CliRunner
+
+    from mrtpp.cli import app
+
+    result = CliRunner().invoke(app, ["neural-astar", "convert", str(shared_dir / CHECKPOINT),
+                                      "--out", str(tmp_path / "w.npz")])
+    assert result.exit_code == 0, result.output
+    assert "converted from mazes_032_moore_c8.ckpt" in str(load_weights(tmp_path / "w.npz")["source"])

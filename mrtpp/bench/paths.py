@@ -15,14 +15,15 @@ settings are unchanged):
   each case with its optimum length ``optimum_m``;
 - ``<env>-<planner>.csv``: one row per case: ``case, time_ms, length_m, status, collision_free,
   expansions`` (status ``ok``, ``failed`` or ``timeout``; ``collision_free`` 1 or 0, empty without a
-  path; ``expansions`` the nodes a node search expanded, empty for planners without one);
+  path; ``expansions`` the nodes a node search expanded, empty for planners without one;
+  ``encoder_ms`` the part of ``time_ms`` a learned planner spent in its encoder, empty for the others);
 - ``<env>.json``: the hashes of the settings the files above were made with.
 
 From those, ``<results>/paths.csv`` (one row per map and planner), ``paths.md`` (next to the paper's
 Fig. 3 values, with the machine and versions it ran on) and ``paths.png`` (Fig. 3-style bars).
 
-Search effort against A* (the Neural A* paper's metrics): for a planner with expansions, on the queries
-both it and ``astar`` solved, ``exp_reduction_pct`` is the mean of ``max(0, 1 - expansions /
+Search effort against A* (the Neural A* paper's metrics): for a planner of :data:`CELL_SEARCHES`, on the
+queries both it and ``astar`` solved, ``exp_reduction_pct`` is the mean of ``max(0, 1 - expansions /
 astar expansions)`` and ``no_longer_pct`` the share of paths at most :data:`LENGTH_TOLERANCE_M` longer
 than A*'s (after the shared smoothing).
 """
@@ -50,15 +51,21 @@ from mrtpp.maps import load_map, map_to_dict
 from mrtpp.planning.cases import CASES_FORMAT
 from mrtpp.planning.check import ShapelyCollisionCheck
 from mrtpp.planning.collision import CollisionModel
+from mrtpp.report.vs_paper import write_paths_vs_paper
 
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 
 SUMMARY_COLUMNS = ["env", "planner", "tests", "time_ms_mean", "time_ms_median", "length_m_mean",
                    "failures", "over_optimum_pct_mean", "over_optimum_pct_max", "collisions",
-                   "expansions_mean", "exp_reduction_pct", "no_longer_pct"]
-RAW_COLUMNS = ["case", "time_ms", "length_m", "status", "collision_free", "expansions"]
+                   "expansions_mean", "exp_reduction_pct", "no_longer_pct", "encoder_ms_mean"]
+RAW_COLUMNS = ["case", "time_ms", "length_m", "status", "collision_free", "expansions", "encoder_ms"]
 RAW_VERSION = 2
-"""Version of the raw-table layout, part of every planner's settings hash (2: ``expansions`` added)."""
+"""Version of the raw-table layout, part of every planner's settings hash (2: ``expansions`` and
+``encoder_ms`` added)."""
+
+CELL_SEARCHES = ("neural-astar",)
+"""Planners whose expansions are grid cells, like A*'s, and so are compared with A*'s. (JPS expands
+jump points, each standing for a scan of many cells: its count is reported, not compared.)"""
 
 LENGTH_TOLERANCE_M = 1e-6
 """How much longer than A*'s a path may be and still count as no longer."""
@@ -74,6 +81,9 @@ PAPER_FIG3: dict[tuple[str, str], tuple[float, float]] = {
     ("large", "neural-astar"): (1499.99, 3499.99),
 }
 """The paper's Fig. 3: (mean time [ms], mean length [m]) per (map, planner), 1,000 tests each."""
+
+PAPER_TIMEOUT_MS = 1499.99
+"""A paper time at this value is a timeout on every query (Neural A* on the large map)."""
 
 Progress = Callable[[str, int, int], None]
 """``progress(label, done, total)``: label ``"<env>/<planner>"`` (or ``"<env>/pairs"``)."""
@@ -272,11 +282,13 @@ def _run_planner(name: str, kwargs: dict, pmap, starts, goals, checker, time_lim
         else:
             status = "failed" if path is None else "ok"
         expansions = getattr(planner, "last_expansions", None)
+        encoder_ms = getattr(planner, "last_encoder_ms", None)
         rows.append({
             "case": case, "time_ms": time_ms,
             "length_m": path.length_m if path is not None else np.nan, "status": status,
             "collision_free": int(checker.path_collision_free(path.points)) if path is not None else np.nan,
             "expansions": expansions if expansions is not None else np.nan,
+            "encoder_ms": encoder_ms if encoder_ms is not None else np.nan,
         })
         if progress is not None:
             progress(label, case + 1, len(starts))
@@ -370,13 +382,13 @@ def summarise_paths(raw: dict[str, dict[str, pd.DataFrame]], penalty_m: float) -
 
     ``length_m_mean`` scores every failed or timed-out query as ``penalty_m``; the over-optimum
     percentages are over the successful queries with a positive optimum; ``collisions`` counts returned
-    paths the shapely audit rejects; ``expansions_mean`` is over the queries whose search ran, and
-    ``exp_reduction_pct`` and ``no_longer_pct`` compare with ``astar`` (module docstring).
+    paths the shapely audit rejects; ``expansions_mean`` is over the queries whose search ran,
+    ``exp_reduction_pct`` and ``no_longer_pct`` compare with ``astar`` (module docstring), and
+    ``encoder_ms_mean`` is over the queries that reached the encoder.
     """
     rows = []
     for env, planners in raw.items():
         for name, table in planners.items():
-            expansions = table["expansions"].to_numpy(dtype=np.float64) if "expansions" in table else None
             reduction, no_longer = _against_astar(table, planners.get("astar"), name)
             ok = (table["status"] == "ok").to_numpy()
             lengths = table["length_m"].to_numpy(dtype=np.float64)
@@ -393,16 +405,21 @@ def summarise_paths(raw: dict[str, dict[str, pd.DataFrame]], penalty_m: float) -
                 "over_optimum_pct_mean": float(over.mean()) if len(over) else np.nan,
                 "over_optimum_pct_max": float(over.max()) if len(over) else np.nan,
                 "collisions": int((table["collision_free"] == 0).sum()),
-                "expansions_mean": (float(np.nanmean(expansions))
-                                    if expansions is not None and np.isfinite(expansions).any() else np.nan),
+                "expansions_mean": _finite_mean(table, "expansions"),
                 "exp_reduction_pct": reduction, "no_longer_pct": no_longer,
+                "encoder_ms_mean": _finite_mean(table, "encoder_ms"),
             })
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
 
 
+def _finite_mean(table: pd.DataFrame, column: str) -> float:
+    values = table[column].to_numpy(dtype=np.float64) if column in table else np.array([np.nan])
+    return float(np.nanmean(values)) if np.isfinite(values).any() else np.nan
+
+
 def _against_astar(table: pd.DataFrame, astar: pd.DataFrame | None, name: str) -> tuple[float, float]:
     """(mean expansion reduction %, share of paths no longer %) against ``astar``, NaN if not comparable."""
-    if astar is None or name == "astar" or "expansions" not in table or "expansions" not in astar:
+    if astar is None or name not in CELL_SEARCHES or "expansions" not in table or "expansions" not in astar:
         return np.nan, np.nan
     mine = table["expansions"].to_numpy(dtype=np.float64)
     theirs = astar["expansions"].to_numpy(dtype=np.float64)
@@ -424,7 +441,7 @@ def paths_markdown(table: pd.DataFrame, footer: list[str] | None = None) -> str:
              "queries. Expansions: nodes a node search expanded (cells; jump points for `jps`); "
              "against A*, over the queries both solved: the mean reduction of expansions, max(0, 1 - "
              "expansions / A*'s), and the share of paths no longer than A*'s (the Neural A* paper's Exp "
-             "and Opt). Paper values: Fig. 3 of the paper (its own maps and machine).", ""]
+             "and Opt), for planners that expand cells. Paper values: Fig. 3 of the paper (its own maps and machine).", ""]
     head = ["planner", "time ms mean", "time ms median", "length m mean", "failures",
             "over opt % mean", "over opt % max", "collisions", "expansions mean", "exp. reduction vs A* %",
             "no longer than A* %", "paper time ms", "paper length m"]
@@ -449,6 +466,10 @@ def paths_markdown(table: pd.DataFrame, footer: list[str] | None = None) -> str:
             ]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+        for row in part.itertuples():
+            if np.isfinite(row.encoder_ms_mean):
+                lines += [f"`{row.planner}`: {row.encoder_ms_mean:.3f} ms of its {row.time_ms_mean:.3f} ms per "
+                          f"query in the encoder, the rest in search and smoothing.", ""]
     return "\n".join(lines + (footer or []))
 
 
@@ -483,6 +504,10 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
             ax.bar(x - width / 2, ours, width, color=[colours[p] for p in planners], label="ours")
             ax.bar(x + width / 2, paper, width, color=[colours[p] for p in planners], alpha=0.35,
                    hatch="//", label="paper")
+            if row == 0:
+                for xi, value in zip(x, paper):
+                    if value >= PAPER_TIMEOUT_MS:
+                        ax.annotate("paper:\ntimeout", (xi + width / 2, value), ha="center", va="bottom", fontsize=7)
             ax.set_xticks(x, planners, rotation=30)
             ax.set_ylabel(label)
             ax.grid(axis="y", alpha=0.3)
@@ -498,7 +523,8 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
                 if np.isfinite(reduction):
                     ax.annotate(f"-{reduction:.0f}% vs A*", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
                                 ha="center", va="bottom", fontsize=8)
-            ax.set_xticks(np.arange(len(searches)), searches, rotation=30)
+            ax.set_xticks(np.arange(len(searches)),
+                          [f"{p}\n(jump points)" if p == "jps" else p for p in searches], rotation=30)
             ax.set_yscale("log")
             ax.set_ylabel("mean expansions (ours)")
             ax.grid(axis="y", alpha=0.3)
@@ -533,6 +559,8 @@ def write_paths_report(table: pd.DataFrame, results_dir: str | os.PathLike,
     """Write ``paths.csv``, ``paths.md`` and ``paths.png`` into ``results_dir``; return their paths.
 
     With ``config``, ``paths.md`` ends with the reproducing command, the machine and the versions.
+    ``paths-vs-paper.csv`` and ``.md`` set the table beside the paper's Fig. 3 and check its claims
+    (:mod:`mrtpp.report.vs_paper`).
     """
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
@@ -543,4 +571,6 @@ def write_paths_report(table: pd.DataFrame, results_dir: str | os.PathLike,
     if config is not None:
         footer = report_footer(config, int(table["tests"].max()), results_dir)
     md_path.write_text(paths_markdown(table, footer))
-    return [csv_path, md_path, plot_paths(table, results_dir / "paths.png")]
+    maps = {entry.env: entry.map for entry in config.maps} if config is not None else None
+    return [csv_path, md_path, plot_paths(table, results_dir / "paths.png"),
+            *write_paths_vs_paper(table, results_dir, maps)]

@@ -48,3 +48,76 @@ def train(
 
     result = train_encoder(config, out_file, progress=report)
     typer.echo(f"wrote {out_file}: {result['summary']}")
+
+
+@neural_astar_app.command("evaluate")
+def evaluate(
+    weights: str = typer.Option("authors,mrtpp", "--weights", help="Comma-separated weights: authors, mrtpp "
+                                "or archive files."),
+    maps: str = typer.Option("small,medium,large", "--maps", help="Built-in maps (or map files) to crop."),
+    count: int = typer.Option(100, "--crops", help="Crops to evaluate on."),
+    samples: int = typer.Option(800, "--samples", help="Training crops drawn first (as `train` does)."),
+    crop: int = typer.Option(32, "--crop", help="Crop side in cells."),
+    seed: int = typer.Option(1234, "--seed", help="Seed of the crops (as `train`)."),
+) -> None:
+    """Exp (expansions saved against A*) and Opt (paths as short as A*'s) of weights on crops of our maps."""
+    from mrtpp.neural.train import TrainingConfig, evaluate_weights
+
+    config = TrainingConfig(maps=tuple(m.strip() for m in maps.split(",") if m.strip()), samples=samples,
+                            validation=count, crop=crop, seed=seed)
+    for name in (w.strip() for w in weights.split(",") if w.strip()):
+        metrics = evaluate_weights(name, config, count)
+        typer.echo(f"{name}: exp {100 * metrics['exp']:.1f}%, opt {100 * metrics['opt']:.1f}%, "
+                   f"harmonic mean {100 * metrics['hmean']:.1f}% on {count} crops")
+
+
+@neural_astar_app.command("timing")
+def timing(
+    env: str = typer.Option(..., "--env", help="A map of scenarios/paths.toml (small, medium, large)."),
+    map_spec: str = typer.Option("", "--map", help="Another map for that env (default: the scenario's)."),
+    queries: int = typer.Option(100, "--queries", help="Seeded start/goal pairs (the first of Fig. 3's)."),
+    full_repeats: int = typer.Option(3, "--full-repeats", help="Whole-grid encodings to time."),
+    weights: str = typer.Option("authors", "--weights", help="authors, mrtpp or an archive file."),
+) -> None:
+    """Where a Neural A* query's time goes: encoder windows, search + smoothing, and the whole-grid encoder."""
+    import statistics
+    import time
+
+    import numpy as np
+
+    from baselines.paths.neural_astar import NeuralAStarPlanner
+    from mrtpp import registry
+    from mrtpp.bench.paths import draw_pairs, load_paths_config
+    from mrtpp.maps import load_map
+    from mrtpp.neural.encoder import CNNEncoder
+
+    config = load_paths_config("paths", map_overrides={env: map_spec} if map_spec else None)
+    entry = next((e for e in config.maps if e.env == env), None)
+    if entry is None:
+        raise typer.BadParameter(f"no env '{env}' in scenarios/paths.toml")
+    pmap = load_map(entry.map)
+    exact = registry.path_planner("exact")(pmap, robot_radius_m=entry.robot_radius_m)
+    starts, goals, _ = draw_pairs(pmap, exact.model, exact, queries, config.seed, env)
+    settings = dict(entry.settings.get("neural-astar", {}), weights=weights, encoder="incremental")
+    begin = time.perf_counter()
+    planner = NeuralAStarPlanner(pmap, robot_radius_m=entry.robot_radius_m, **settings)
+    build_s = time.perf_counter() - begin
+    planner.plan(starts[0], goals[0])
+    total, encoder = [], []
+    for start, goal in zip(starts, goals):
+        begin = time.perf_counter()
+        planner.plan(start, goal)
+        total.append(1000.0 * (time.perf_counter() - begin))
+        encoder.append(planner.last_encoder_ms)
+    x = CNNEncoder.inputs(planner.free2d, (0, 0), (planner.grid.ny - 1, planner.grid.nx - 1))
+    full = []
+    for _ in range(full_repeats):
+        begin = time.perf_counter()
+        planner.encoder.encode(x)
+        full.append(1000.0 * (time.perf_counter() - begin))
+    search = np.array(total) - np.array(encoder)
+    typer.echo(f"{env} ({planner.grid.nx} x {planner.grid.ny} cells): map encoded once in {build_s:.1f} s; per query "
+               f"(median of {queries}) {statistics.median(total):.2f} ms = encoder windows "
+               f"{statistics.median(encoder):.2f} ms + search and smoothing {float(np.median(search)):.2f} ms; "
+               f"whole-grid encoder (median of {full_repeats}, as encoder=full per query): "
+               f"{statistics.median(full):.0f} ms")

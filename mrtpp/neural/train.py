@@ -187,27 +187,49 @@ def differentiable_astar(cost, start, goal, free, g_ratio: float, t_max: float):
 
 
 def validate(model, crops: dict[str, np.ndarray], g_ratio: float) -> dict[str, float]:
-    """``exp`` and ``opt`` (module docstring) of the model's costs under our priority-queue search."""
+    """``exp`` and ``opt`` (module docstring) of a PyTorch model's costs under our priority-queue search."""
     import torch
-
-    from baselines.paths.neural_astar import NeuralAStarSearch
 
     model.eval()
     with torch.no_grad():
         inputs = torch.from_numpy(np.stack((crops["free"], crops["start"] + crops["goal"]), axis=1))
-        costs = torch.sigmoid(model(inputs))[:, 0].numpy().astype(np.float64)
+        costs = torch.sigmoid(model(inputs))[:, 0].numpy()
+    return search_metrics(costs, crops, g_ratio)
+
+
+def evaluate_weights(weights: str, config: TrainingConfig, count: int) -> dict[str, float]:
+    """``exp`` and ``opt`` of a weights archive (``authors``, ``mrtpp`` or a file) on ``count`` fresh crops.
+
+    The crops are those a training run with ``config`` would validate on when ``count`` equals
+    ``config.validation`` (same seed, drawn after the training crops). NumPy only: no PyTorch needed.
+    """
+    from baselines.paths.neural_astar import resolve_weights
+    from mrtpp.neural.encoder import CNNEncoder
+
+    rng = np.random.default_rng(config.seed)
+    make_crops(config, config.samples, rng)
+    crops = make_crops(config, count, rng)
+    encoder = CNNEncoder(resolve_weights(weights))
+    costs = np.stack([encoder.encode(np.stack((free, start + goal), axis=-1))
+                      for free, start, goal in zip(crops["free"], crops["start"], crops["goal"])])
+    return search_metrics(costs, crops, config.g_ratio)
+
+
+def search_metrics(costs: np.ndarray, crops: dict[str, np.ndarray], g_ratio: float) -> dict[str, float]:
+    """``exp``, ``opt`` and their harmonic mean ``hmean`` of (N, crop, crop) costs on the crops."""
+    from baselines.paths.neural_astar import NeuralAStarSearch
+
     side = crops["free"].shape[1]
     reductions, optimal = [], []
     for index in range(len(costs)):
         search = NeuralAStarSearch(crops["free"][index].reshape(-1).astype(np.uint8), side, side, g_ratio=g_ratio)
-        search.cost[:] = costs[index].reshape(-1)
+        search.cost[:] = np.asarray(costs[index], dtype=np.float64).reshape(-1)
         s = int(crops["start"][index].reshape(-1).argmax())
         g = int(crops["goal"][index].reshape(-1).argmax())
         chain, _ = search.search(s, g)
         rows, cols = np.divmod(chain, side)
-        steps = np.maximum(np.abs(np.diff(rows)), np.abs(np.diff(cols)))
         diagonal = (np.abs(np.diff(rows)) == 1) & (np.abs(np.diff(cols)) == 1)
-        length = float(np.where(diagonal, math.sqrt(2.0), steps).sum())
+        length = float(np.where(diagonal, math.sqrt(2.0), 1.0).sum())
         reductions.append(max(0.0, 1.0 - search.expansions / max(crops["astar_expansions"][index], 1.0)))
         optimal.append(length <= crops["astar_length"][index] + 1e-9)
     exp, opt = float(np.mean(reductions)), float(np.mean(optimal))
