@@ -426,6 +426,9 @@ def reproduce(
                                       "again, replacing their rows."),
 ) -> None:
     """Reproduce a whole experiment (resumable: finished runs are never redone)."""
+    if what == "scaling":
+        _reproduce_scaling(time_limit_s, budget_s, workers, scheduler, results_dir)
+        return
     if what == "paths":
         _reproduce_paths(tests, maps or [], results_dir)
         return
@@ -450,6 +453,34 @@ def reproduce(
                   f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
                   f" on {where}, plus cost-matrix building")
     _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed)
+
+
+def _reproduce_scaling(time_limit_s: Optional[float], budget_s: Optional[float], workers: Optional[int],
+                       scheduler: Optional[str], results_dir: Path) -> None:
+    """Issue 15: the scaling study and the OVS-vs-exact comparison, resumable through results/scaling.jsonl."""
+    from mrtpp.bench.scaling import Records, compare_on_table1, run_scaling, scaling_config, solve_records
+    from mrtpp.report.scaling import write_scaling
+
+    _check_workers(workers)
+    config = scaling_config(time_limit_s, budget_s)
+    workers = workers or 1
+    records = Records(results_dir / "scaling.jsonl")
+    cache_dir = results_dir / "cache"
+    command = "mrtpp reproduce " + " ".join(sys.argv[sys.argv.index("reproduce") + 1:]) if "reproduce" in sys.argv \
+        else "mrtpp reproduce scaling"
+    console.print(f"scaling: {', '.join(g for group in config.groups for g in group.instances)}; solvers "
+                  f"{', '.join(e.label for e in config.solvers)}; {config.time_limit_s:g} s limit, "
+                  f"{config.budget_s:g} s budget; matrices on {workers} worker(s)")
+
+    def note(text: str) -> None:
+        console.print(f"[{time.strftime('%H:%M:%S')}] {text}")
+
+    compare_on_table1(records, time_limit_s=config.time_limit_s, workers=workers, cache_dir=cache_dir, note=note)
+    run_scaling(config, records, workers=workers, cache_dir=cache_dir, scheduler=scheduler, note=note)
+    provenance = records.find(kind="provenance", study="scaling") or {}
+    written = write_scaling(results_dir, records.items, solve_records(records, "scaling", config),
+                            solve_records(records, "table1"), provenance, command)
+    out.print("wrote " + ", ".join(str(path) for path in written))
 
 
 def _reproduce_paths(tests: Optional[int], maps: list[str], results_dir: Path) -> None:

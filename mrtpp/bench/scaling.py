@@ -1,0 +1,286 @@
+"""The scaling study (issue 15): how far each method goes past the paper's sizes, and what it costs.
+
+For every size of ``scenarios/scaling.toml`` (T100R10 to T5000R500 on the large map, one draw each):
+
+* the cost matrices are built once with each of :data:`MATRIX_PLANNERS`, each build in a fresh
+  (spawned) process that does nothing else, so its peak resident memory is the builder's; the build
+  time is :attr:`mrtpp.costs.CostMatrices.build_time_s` (the planner's construction excluded, as in
+  every benchmark row), the wall time includes it;
+* every solver solves the OVS problem through the benchmark harness (:func:`~mrtpp.bench.runner.pending_jobs`,
+  :class:`~mrtpp.bench.executors.LocalExecutor`, one isolated child under the failure limit,
+  :func:`~mrtpp.bench.runner.make_row`), one solve at a time; each solve is wrapped in one more
+  process whose only child is the solver's, so that child's peak memory can be read back;
+* a solver whose run at one size is not ``ok`` (timed out, crashed or infeasible) is not run at the
+  larger sizes: those are recorded as ``skipped``, naming the run that stopped it;
+* the OVS-vs-exact comparison (:data:`COMPARE_SOLVERS`): the same solver also solves the problem built
+  on the exact matrices, and both plans are evaluated on the exact lengths, the true travel distance.
+  :func:`compare_on_table1` does the same on the Table I trial-0 draws.
+
+Every record is appended to a JSON-lines file as soon as it exists; a rerun skips what is recorded
+with the same settings, so the study can be stopped and resumed.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import resource
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from mrtpp import registry
+from mrtpp.bench.config import BenchConfig, Group, SolverEntry, load_config, with_overrides
+from mrtpp.bench.executors import LocalExecutor
+from mrtpp.bench.isolation import SolveOutcome
+from mrtpp.bench.runner import Job, machine, make_row, pending_jobs, versions
+from mrtpp.costs import build_cost_matrices
+from mrtpp.maps import load_map
+from mrtpp.problem import Problem, Solution, evaluate
+from mrtpp.scenario import derive_seed, draw_instance, parse_spec
+
+MATRIX_PLANNERS = ("ovs", "exact")
+"""Every size's matrices are built and timed with both: the paper's planner and the optimum."""
+COMPARE_SOLVERS = ("auction", "cbba")
+"""Solvers run on both matrices: the proposed method and a consensus method that plans differently."""
+OPTIONAL_SOLVERS = ("auction-ls",)
+"""Solvers added to the study when they are registered."""
+
+Note = Callable[[str], None]
+
+
+def scaling_config(time_limit_s: float | None = None, budget_s: float | None = None) -> BenchConfig:
+    """``scenarios/scaling.toml`` with the registered :data:`OPTIONAL_SOLVERS` and any override."""
+    config = load_config("scaling")
+    extra = tuple(SolverEntry(name, name) for name in OPTIONAL_SOLVERS
+                  if name in registry.TASK_SOLVERS and name not in {e.name for e in config.solvers})
+    config, _ = with_overrides(replace(config, solvers=config.solvers + extra), time_limit_s=time_limit_s,
+                               budget_s=budget_s)
+    return config
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def _peak_mb(who: int) -> float:
+    return resource.getrusage(who).ru_maxrss / 1024  # kilobytes on Linux
+
+
+def _build_child(conn, map_spec: str, instance, planner: str, robot_radius_m: float, workers: int,
+                 cache_dir: str, scheduler: str | None) -> None:
+    import tracemalloc
+
+    pmap = load_map(map_spec)
+    baseline_mb = _rss_mb()
+    tracemalloc.start()
+    begin = time.perf_counter()
+    matrices = build_cost_matrices(pmap, instance, planner, robot_radius_m=robot_radius_m, workers=workers,
+                                   cache_dir=Path(cache_dir), scheduler=scheduler)
+    wall_s = time.perf_counter() - begin
+    traced_peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
+    conn.send({"build_time_s": matrices.build_time_s, "wall_s": wall_s, "cached": matrices.cached,
+               "n_pairs": matrices.n_pairs, "baseline_rss_mb": baseline_mb,
+               "peak_rss_mb": _peak_mb(resource.RUSAGE_SELF), "traced_peak_mb": traced_peak_mb,
+               "workers_peak_rss_mb": _peak_mb(resource.RUSAGE_CHILDREN) if workers > 1 else None})
+    conn.close()
+
+
+def measure_build(config: BenchConfig, instance, planner: str, *, workers: int, cache_dir: Path,
+                  scheduler: str | None = None) -> dict:
+    """Build ``instance``'s matrices with ``planner`` in a fresh process; its times and peak memory.
+
+    Returns the build time (s), the wall time with the planner's construction, the process's resident
+    memory before the build and its peak (MiB, ``ru_maxrss``), the peak of what Python and NumPy
+    allocated during the build (``tracemalloc``; numba's own allocations are not traced), and the
+    peak of the worker processes with ``workers > 1``. The matrices land in ``cache_dir``; a build
+    found there is reported with ``cached`` and the time it took when it was built.
+    """
+    context = multiprocessing.get_context("spawn")
+    receive, send = context.Pipe(duplex=False)
+    child = context.Process(target=_build_child, args=(send, config.map, instance, planner, config.robot_radius_m,
+                                                       workers, str(cache_dir), scheduler))
+    child.start()
+    send.close()
+    try:
+        result = receive.recv()
+    finally:
+        child.join()
+    return result
+
+
+def _solve_child(conn, job: Job, config: BenchConfig) -> None:
+    outcomes = []
+    LocalExecutor(1).run([job], config, lambda _, outcome: outcomes.append(outcome))
+    conn.send((outcomes[0], _peak_mb(resource.RUSAGE_CHILDREN)))
+    conn.close()
+
+
+def solve_measured(job: Job, config: BenchConfig) -> tuple[SolveOutcome, float]:
+    """One isolated solve by the harness, and the peak resident memory of its solver process (MiB).
+
+    The solver's child is forked from a process holding the problem, so its peak includes the
+    problem's matrices it touched.
+    """
+    context = multiprocessing.get_context("fork")
+    receive, send = context.Pipe(duplex=False)
+    child = context.Process(target=_solve_child, args=(send, job, config))
+    child.start()
+    send.close()
+    try:
+        outcome, peak_mb = receive.recv()
+    except EOFError:
+        outcome, peak_mb = SolveOutcome("crashed", error="measuring process died"), float("nan")
+    finally:
+        child.join()
+    return outcome, peak_mb
+
+
+def exact_problem(problem: Problem, matrices) -> Problem:
+    """``problem`` with the exact matrices and every other setting unchanged."""
+    return Problem.from_matrices(f"{problem.name}-exact", problem.robots, problem.tasks, matrices.C_rt, matrices.C_t,
+                                 matrices.C_tr, max_tasks=problem.max_tasks, max_distance=problem.max_distance,
+                                 discount=problem.discount, distance_unit=problem.distance_unit, map=problem.map)
+
+
+class Records:
+    """The study's JSON-lines file: appended record by record, read back to resume."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.items: list[dict] = []
+        if path.exists():
+            self.items = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+    def find(self, **key) -> dict | None:
+        for item in self.items:
+            if all(item.get(name) == value for name, value in key.items()):
+                return item
+        return None
+
+    def add(self, record: dict) -> dict:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with self.path.open("a") as out:
+            out.write(json.dumps(record, default=float) + "\n")
+        self.items.append(record)
+        return record
+
+
+def _solve_record(study: str, matrices: str, job: Job, config: BenchConfig, exact: Problem | None) -> dict:
+    outcome, peak_mb = solve_measured(job, config)
+    row = make_row(job, outcome, config)
+    record = {key: row[key] for key in ("instance", "solver", "config_hash", "status", "solve_time_s",
+                                         "max_distance_m", "total_distance_m", "lower_bound_m", "violations",
+                                         "error", "routes", "concurrent_solves")}
+    spec = parse_spec(job.instance)
+    record.update(kind="solve", study=study, matrices=matrices, tasks=spec.n_tasks, robots=spec.n_robots,
+                  solve_peak_rss_mb=peak_mb, finished_at=row["finished_at"])
+    if exact is not None and row["routes"] is not None and row["status"] in ("ok", "infeasible"):
+        on_exact = evaluate(exact, Solution(row["routes"]))
+        record.update(exact_max_distance_m=on_exact.max_distance_m if on_exact.complete else None,
+                      exact_feasible=on_exact.feasible)
+    return record
+
+
+def run_scaling(config: BenchConfig, records: Records, *, workers: int, cache_dir: Path,
+                scheduler: str | None = None, note: Note | None = None) -> None:
+    """The study of the module docstring over every size of ``config``, appended to ``records``."""
+    note = note or (lambda text: None)
+    if records.find(kind="provenance", study="scaling") is None:
+        records.add({"kind": "provenance", "study": "scaling", "machine": machine(), "versions": versions(),
+                     "workers": workers, "time_limit_s": config.time_limit_s, "budget_s": config.budget_s})
+    pmap = load_map(config.map)
+    stopped: dict[str, str] = {}
+    hashes = {entry.label: config.config_hash(entry) for entry in config.solvers}
+    for spec in (spec for group in config.groups for spec in group.instances):
+        instance = draw_instance(pmap, spec, derive_seed(pmap.name, spec, 0), robot_radius_m=config.robot_radius_m)
+        for planner in MATRIX_PLANNERS:
+            if records.find(kind="matrix", instance=spec, planner=planner) is None:
+                note(f"{spec}: {planner} matrices")
+                built = measure_build(config, instance, planner, workers=workers, cache_dir=cache_dir,
+                                      scheduler=scheduler)
+                records.add({"kind": "matrix", "instance": spec, "planner": planner, "tasks": len(instance.tasks),
+                             "robots": len(instance.robots), "workers": workers, **built})
+        size = replace(config, groups=(Group("", (spec,)),), trials=1)
+        begin = time.perf_counter()
+        jobs = pending_jobs(size, set(), cache_dir=cache_dir, workers=workers)
+        if records.find(kind="problem", instance=spec) is None:
+            records.add({"kind": "problem", "instance": spec, "lower_bound_m": jobs[0].lower_bound_m,
+                         "problem_time_s": time.perf_counter() - begin})
+        exact = exact_problem(jobs[0].problem, build_cost_matrices(
+            pmap, instance, "exact", robot_radius_m=config.robot_radius_m, workers=workers, cache_dir=cache_dir))
+        for job in jobs:
+            _one_size_solve(records, config, job, hashes[job.entry.label], stopped, exact, note)
+        del jobs, exact
+
+
+def _one_size_solve(records: Records, config: BenchConfig, job: Job, config_hash: str, stopped: dict[str, str],
+                    exact: Problem, note: Note) -> None:
+    """The OVS solve of ``job`` and, for a :data:`COMPARE_SOLVERS` entry, its exact-matrix solve."""
+    label = job.entry.label
+    runs = [("ovs", job)]
+    if job.entry.name in COMPARE_SOLVERS:
+        runs.append(("exact", replace(job, problem=exact)))
+    for matrices, run in runs:
+        key = {"kind": "solve", "study": "scaling", "instance": job.instance, "solver": label,
+               "matrices": matrices, "config_hash": config_hash}
+        found = records.find(**key) or records.find(**{**key, "kind": "skipped"})
+        if found is None and label in stopped:
+            spec = parse_spec(job.instance)
+            found = records.add({**key, "kind": "skipped", "tasks": spec.n_tasks, "robots": spec.n_robots,
+                                 "status": "skipped", "reason": stopped[label]})
+        if found is None:
+            note(f"{job.instance}: {label} on {matrices} matrices")
+            found = records.add(_solve_record("scaling", matrices, run, config, exact))
+        if matrices == "ovs" and found["status"] not in ("ok",) and label not in stopped:
+            reason = found.get("reason") or f"{found['status']} at {job.instance}"
+            stopped[label] = reason
+
+
+def compare_on_table1(records: Records, *, time_limit_s: float, workers: int, cache_dir: Path,
+                      note: Note | None = None) -> None:
+    """OVS-planned against exact-planned plans of :data:`COMPARE_SOLVERS` on the Table I trial-0 draws.
+
+    Both plans are evaluated on the exact lengths. Each instance appears once (T200R50 is in both of
+    Table I's groups).
+    """
+    note = note or (lambda text: None)
+    table1 = load_config("table1")
+    config = replace(table1, trials=1, time_limit_s=time_limit_s,
+                     solvers=tuple(SolverEntry(name, name) for name in COMPARE_SOLVERS))
+    pmap = load_map(config.map)
+    seen = set()
+    for job in pending_jobs(config, set(), cache_dir=cache_dir, workers=workers):
+        if (job.instance, job.entry.label) in seen:
+            continue
+        seen.add((job.instance, job.entry.label))
+        instance = draw_instance(pmap, job.instance, job.seed, robot_radius_m=config.robot_radius_m)
+        exact = exact_problem(job.problem, build_cost_matrices(
+            pmap, instance, "exact", robot_radius_m=config.robot_radius_m, workers=workers, cache_dir=cache_dir))
+        for matrices, run in (("ovs", job), ("exact", replace(job, problem=exact))):
+            key = {"kind": "solve", "study": "table1", "instance": job.instance, "solver": job.entry.label,
+                   "matrices": matrices, "config_hash": job.config_hash}
+            if records.find(**key) is None:
+                note(f"Table I {job.instance}: {job.entry.label} on {matrices} matrices")
+                records.add(_solve_record("table1", matrices, run, config, exact))
+
+
+def solve_records(records: Records, study: str, config: BenchConfig | None = None) -> list[dict]:
+    """The solve and skipped records of ``study`` (with ``config``'s settings, when given)."""
+    hashes = {config.config_hash(e) for e in config.solvers} if config is not None else None
+    return [r for r in records.items if r.get("kind") in ("solve", "skipped") and r.get("study") == study
+            and (hashes is None or r.get("config_hash") in hashes)]
+
+
+def growth_exponent(tasks: np.ndarray, times_s: np.ndarray) -> float:
+    """Least-squares slope of log(time) against log(tasks): time grows as ``tasks ** exponent``."""
+    if len(tasks) < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(tasks), np.log(times_s), 1)[0])

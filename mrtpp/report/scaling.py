@@ -1,0 +1,236 @@
+"""Tables and the log-log picture of the scaling study (:mod:`mrtpp.bench.scaling`), from its records only.
+
+- :func:`scaling_table`: one row per size and solver (OVS matrices): solve time, largest route, gaps to
+  the lower bound and to the best known (the least feasible largest route of the study for that draw),
+  the solver process's peak memory, and the size's matrix build times and peaks for both planners.
+- :func:`comparison_table`: per instance and solver, the largest route on the exact lengths of the
+  OVS-planned and of the exact-planned solution, and their difference in percent.
+- :func:`scaling_figure`: solve time against tasks on log-log axes, one line per solver (the matrix
+  builders dashed), each with its fitted growth exponent in the legend.
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from mrtpp.bench.scaling import growth_exponent  # noqa: E402
+
+SCALING_COLUMNS = ["tasks", "robots", "instance", "solver", "status", "time_s_mean", "dist_km_mean", "lb_km",
+                   "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "solve_peak_rss_mb",
+                   "ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb",
+                   "problem_time_s", "note"]
+
+
+def _matrix_columns(records: list[dict]) -> dict[str, dict]:
+    sizes: dict[str, dict] = {}
+    for r in records:
+        if r.get("kind") == "matrix":
+            size = sizes.setdefault(r["instance"], {})
+            size[f"{r['planner']}_build_s"] = r["build_time_s"]
+            size[f"{r['planner']}_build_peak_rss_mb"] = None if r["cached"] else r["peak_rss_mb"]
+        elif r.get("kind") == "problem":
+            sizes.setdefault(r["instance"], {})["problem_time_s"] = r["problem_time_s"]
+    return sizes
+
+
+def _note(record: dict) -> str:
+    """Why a row is not ``ok``, in one short line."""
+    if record["status"] == "ok":
+        return ""
+    if record.get("reason"):
+        return f"not run: {record['reason']}"
+    text = (record.get("violations") or [None])[0] or record.get("error") or record["status"]
+    return text.splitlines()[0][:100]
+
+
+def scaling_table(solves: list[dict], records: list[dict]) -> pd.DataFrame:
+    """One row per size and solver of the OVS-matrix solves (columns :data:`SCALING_COLUMNS`)."""
+    ovs = [r for r in solves if r["matrices"] == "ovs"]
+    best: dict[str, float] = {}
+    for r in ovs:
+        if r["status"] == "ok":
+            best[r["instance"]] = min(best.get(r["instance"], math.inf), r["max_distance_m"])
+    bounds = {r["instance"]: r["lower_bound_m"] for r in records if r.get("kind") == "problem"}
+    sizes = _matrix_columns(records)
+    rows = []
+    for r in ovs:
+        answered = r["status"] != "skipped"
+        dist_m = r["max_distance_m"] if answered else math.nan
+        lb_m = bounds.get(r["instance"], math.nan)
+        bk_m = best.get(r["instance"], math.nan)
+        rows.append({
+            "tasks": r["tasks"], "robots": r["robots"], "instance": r["instance"], "solver": r["solver"],
+            "status": r["status"], "time_s_mean": r["solve_time_s"] if answered else math.nan,
+            "dist_km_mean": dist_m / 1000, "lb_km": lb_m / 1000,
+            "gap_pct_mean": 100 * (dist_m / lb_m - 1), "best_known_km": bk_m / 1000,
+            "gap_best_known_pct_mean": 100 * (dist_m / bk_m - 1),
+            "solve_peak_rss_mb": r.get("solve_peak_rss_mb", math.nan) if answered else math.nan,
+            **{key: sizes.get(r["instance"], {}).get(key) for key in SCALING_COLUMNS[12:17]},
+            "note": _note(r),
+        })
+    table = pd.DataFrame(rows, columns=SCALING_COLUMNS)
+    return table.sort_values(["tasks", "solver"], kind="stable").reset_index(drop=True)
+
+
+def comparison_table(solves: list[dict]) -> pd.DataFrame:
+    """Per instance and solver: both plans' largest routes on the exact lengths (km) and the difference."""
+    pairs: dict[tuple, dict] = {}
+    for r in solves:
+        if r["status"] == "skipped" or r.get("exact_max_distance_m") is None:
+            continue
+        pairs.setdefault((r["tasks"], r["robots"], r["instance"], r["solver"]), {})[r["matrices"]] = r
+    rows = []
+    for (tasks, robots, instance, solver), both in pairs.items():
+        if set(both) != {"ovs", "exact"}:
+            continue
+        ovs_km = both["ovs"]["exact_max_distance_m"] / 1000
+        exact_km = both["exact"]["exact_max_distance_m"] / 1000
+        rows.append({"instance": instance, "tasks": tasks, "robots": robots, "solver": solver,
+                     "ovs_planned_km": ovs_km, "exact_planned_km": exact_km,
+                     "difference_pct": 100 * (ovs_km / exact_km - 1),
+                     "ovs_planned_on_ovs_km": both["ovs"]["max_distance_m"] / 1000,
+                     "ovs_feasible_on_exact": both["ovs"]["exact_feasible"],
+                     "exact_feasible": both["exact"]["exact_feasible"]})
+    columns = ["instance", "tasks", "robots", "solver", "ovs_planned_km", "exact_planned_km", "difference_pct",
+               "ovs_planned_on_ovs_km", "ovs_feasible_on_exact", "exact_feasible"]
+    return pd.DataFrame(rows, columns=columns).sort_values(["tasks", "robots", "solver"]).reset_index(drop=True)
+
+
+def exponents(table: pd.DataFrame) -> dict[str, float]:
+    """Fitted growth exponent of each solver's solve time over its ``ok`` sizes."""
+    found = {}
+    for solver, part in table.groupby("solver", sort=False):
+        ok = part[part["status"] == "ok"]
+        found[solver] = growth_exponent(ok["tasks"].to_numpy(float), ok["time_s_mean"].to_numpy(float))
+    return found
+
+
+def builder_times(records: list[dict]) -> pd.DataFrame:
+    """Matrix build time, wall time and peak memory per size and planner."""
+    rows = [{"instance": r["instance"], "tasks": r["tasks"], "robots": r["robots"], "planner": r["planner"],
+             "n_pairs": r["n_pairs"], "build_time_s": r["build_time_s"], "wall_s": r["wall_s"],
+             "baseline_rss_mb": r["baseline_rss_mb"], "peak_rss_mb": r["peak_rss_mb"],
+             "traced_peak_mb": r["traced_peak_mb"], "cached": r["cached"]}
+            for r in records if r.get("kind") == "matrix"]
+    return pd.DataFrame(rows).sort_values(["tasks", "planner"]).reset_index(drop=True)
+
+
+def scaling_figure(table: pd.DataFrame, builds: pd.DataFrame, title: str = "") -> Figure:
+    """Log-log solve time against tasks per solver, matrix builds dashed; exponents in the legend."""
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    slopes = exponents(table)
+    for solver, part in table.groupby("solver", sort=False):
+        ok = part[part["status"] == "ok"]
+        failed = part[part["status"].isin(["timeout", "crashed", "infeasible"])]
+        line, = ax.plot(ok["tasks"], ok["time_s_mean"], marker="o",
+                        label=f"{solver}: time ~ T^{slopes[solver]:.2f}" if math.isfinite(slopes[solver])
+                        else solver)
+        if not failed.empty:
+            ax.scatter(failed["tasks"], failed["time_s_mean"], marker="X", s=70, color=line.get_color(),
+                       zorder=3)
+    for planner, part in builds.groupby("planner", sort=False):
+        slope = growth_exponent(part["tasks"].to_numpy(float), part["build_time_s"].to_numpy(float))
+        ax.plot(part["tasks"], part["build_time_s"], linestyle="--", marker="s", color="0.4" if planner == "ovs"
+                else "0.7", label=f"{planner} matrices: time ~ T^{slope:.2f}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("tasks (robots = tasks / 10)")
+    ax.set_ylabel("time [s]")
+    ax.set_title(title or "Solve time against size (x: the run failed; larger sizes skipped)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    return fig
+
+
+def markdown(frame: pd.DataFrame, digits: dict[str, int] | None = None) -> str:
+    """A plain markdown table of ``frame`` (numbers rounded per column, NaN as an empty cell)."""
+    digits = digits or {}
+    header = "| " + " | ".join(frame.columns) + " |"
+    lines = [header, "|" + "---|" * len(frame.columns)]
+    for row in frame.itertuples(index=False):
+        cells = []
+        for column, value in zip(frame.columns, row):
+            if isinstance(value, float):
+                cells.append("" if not np.isfinite(value) else f"{value:.{digits.get(column, 3)}g}"
+                             if column not in digits else f"{value:.{digits[column]}f}")
+            else:
+                cells.append("" if value is None else str(value))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def largest_handled(table: pd.DataFrame) -> dict[str, str]:
+    """The largest instance each solver solved ``ok`` within its limit."""
+    ok = table[table["status"] == "ok"].sort_values("tasks")
+    return {solver: part["instance"].iloc[-1] for solver, part in ok.groupby("solver", sort=False)}
+
+
+def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_solves: list[dict],
+                  provenance: dict, command: str) -> list:
+    """``scaling.csv/.md/.png`` and ``matrices-ovs-vs-exact.csv/.md`` in ``results_dir``."""
+    from pathlib import Path
+
+    results_dir = Path(results_dir)
+    table = scaling_table(solves, records)
+    builds = builder_times(records)
+    comparison = pd.concat([comparison_table(table1_solves).assign(draws="Table I trial 0"),
+                            comparison_table(solves).assign(draws="scaling")], ignore_index=True)
+    written = []
+    table.to_csv(results_dir / "scaling.csv", index=False)
+    fig = scaling_figure(table, builds)
+    fig.savefig(results_dir / "scaling.png", dpi=150)
+    plt.close(fig)
+    comparison.to_csv(results_dir / "matrices-ovs-vs-exact.csv", index=False)
+    written += [results_dir / "scaling.csv", results_dir / "scaling.png", results_dir / "matrices-ovs-vs-exact.csv"]
+    machine = provenance.get("machine", {})
+    origin = (f"Command: `{command}`. Machine: {machine.get('processor')}, {machine.get('cpus')} cores, "
+              f"{machine.get('system')} {machine.get('machine')}, Python {provenance.get('versions', {}).get('python')}"
+              f"; shared with other engineers' jobs while it ran (timings are inflated by an unknown factor). "
+              f"One draw (trial 0) per size; failure limit {provenance.get('time_limit_s'):g} s, anytime budget "
+              f"{provenance.get('budget_s'):g} s, one solve at a time, matrices with {provenance.get('workers')} "
+              f"worker process(es).")
+    slopes = exponents(table)
+    handled = largest_handled(table)
+    summary = pd.DataFrame([{"solver": solver, "growth_exponent": slopes.get(solver, math.nan),
+                             "largest_ok": handled.get(solver, "")} for solver in table["solver"].unique()])
+    shown = table.drop(columns=["ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb",
+                                "problem_time_s"])
+    text = "\n\n".join([
+        "# Scaling study: T100R10 to T5000R500 on the large map (OVS matrices)", origin,
+        "## Solves\n\n" + markdown(shown, {"time_s_mean": 4, "dist_km_mean": 2, "lb_km": 2, "gap_pct_mean": 2,
+                                                "best_known_km": 2, "gap_best_known_pct_mean": 2,
+                                                "solve_peak_rss_mb": 0}),
+        "Gaps in %: to the lower bound (`mrtpp.bounds.lower_bound_m`) and to the best known (the least feasible "
+        "largest route of this study for the draw). A solver whose run is not ok is not run at larger sizes "
+        "(`skipped`). Solve peak: resident memory of the solver's process (it inherits the problem).",
+        "## Growth of the solve time (least-squares slope over the ok sizes)\n\n" + markdown(summary, {"growth_exponent": 2}),
+        "## Matrix builds\n\n" + markdown(builds, {"build_time_s": 2, "wall_s": 2, "baseline_rss_mb": 0,
+                                                       "peak_rss_mb": 0, "traced_peak_mb": 0}),
+        "Build time: the pairs alone (planner construction excluded); wall: with it. Peak: `ru_maxrss` of a fresh "
+        "process doing only this build (baseline: the same process before it); traced: the peak of what Python "
+        "and NumPy allocated (numba's own buffers are not traced). `cached`: built earlier, time from then.",
+        "Lower bound and problem set-up per size (s): " + ", ".join(
+            f"{r['instance']} {r['problem_time_s']:.1f}" for r in records if r.get("kind") == "problem"),
+        "![scaling](scaling.png)",
+    ])
+    (results_dir / "scaling.md").write_text(text + "\n")
+    compare_text = "\n\n".join([
+        "# OVS or exact matrices: what OVS's longer paths cost the task plan", origin,
+        "Each solver planned on the OVS matrices and on the exact (visibility-graph) matrices of the same draw; "
+        "both plans are evaluated on the exact lengths, the distance the robots really drive. Difference: how "
+        "much longer the largest route of the OVS-planned solution is.",
+        markdown(comparison, {"ovs_planned_km": 3, "exact_planned_km": 3, "difference_pct": 2,
+                              "ovs_planned_on_ovs_km": 3}),
+    ])
+    (results_dir / "matrices-ovs-vs-exact.md").write_text(compare_text + "\n")
+    written += [results_dir / "scaling.md", results_dir / "matrices-ovs-vs-exact.md"]
+    return written
