@@ -426,6 +426,9 @@ def reproduce(
                                       "again, replacing their rows."),
 ) -> None:
     """Reproduce a whole experiment (resumable: finished runs are never redone)."""
+    if what == "anytime":
+        _reproduce_anytime(workers, results_dir)
+        return
     if what == "scaling":
         _reproduce_scaling(time_limit_s, budget_s, workers, scheduler, results_dir)
         return
@@ -453,6 +456,27 @@ def reproduce(
                   f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
                   f" on {where}, plus cost-matrix building")
     _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed)
+
+
+def _reproduce_anytime(workers: Optional[int], results_dir: Path) -> None:
+    """Issue 17: quality against time of the anytime baselines, resumable through results/anytime.jsonl."""
+    from mrtpp.bench.anytime import load_anytime, run_anytime, solve_records
+    from mrtpp.bench.scaling import Records
+    from mrtpp.report.anytime import write_anytime
+
+    _check_workers(workers)
+    config = load_anytime("anytime")
+    records = Records(results_dir / "anytime.jsonl")
+    command = "mrtpp reproduce " + " ".join(sys.argv[sys.argv.index("reproduce") + 1:]) if "reproduce" in sys.argv \
+        else "mrtpp reproduce anytime"
+
+    def note(text: str) -> None:
+        console.print(f"[{time.strftime('%H:%M:%S')}] {text}")
+
+    run_anytime(config, records, workers=workers or 1, cache_dir=results_dir / "cache", note=note)
+    provenance = records.find(kind="provenance", study="anytime") or {}
+    written = write_anytime(results_dir, solve_records(records, config), provenance, command)
+    out.print("wrote " + ", ".join(str(path) for path in written))
 
 
 def _reproduce_scaling(time_limit_s: Optional[float], budget_s: Optional[float], workers: Optional[int],

@@ -1,0 +1,52 @@
+"""`mrtpp reproduce anytime` on a tiny grid: every solve isolated, recorded once, tabled and plotted."""
+
+import pandas as pd
+
+from mrtpp.bench.anytime import load_anytime, run_anytime, solve_records
+from mrtpp.bench.scaling import Records
+from mrtpp.report.anytime import write_anytime
+
+GRID = """
+name = "anytime-tiny"
+map = "large"
+trials = 1
+time_limit_s = 20
+grace_s = 5
+budget_s = 1
+
+[[groups]]
+instances = ["T10R2"]
+
+[[solvers]]
+name = "auction"
+"""
+
+
+def tiny_config(tmp_path):
+    (tmp_path / "grid.toml").write_text(GRID)
+    (tmp_path / "anytime.toml").write_text(
+        f'grid = "{tmp_path / "grid.toml"}"\ninstances = ["T10R2"]\nbudgets_s = [0.2]\nseeds = [0, 1]\n'
+        'anytime = ["ortools-minmax", "lkh3-minmax"]\nbeside = ["auction", "not-registered"]\n')
+    return load_anytime(tmp_path / "anytime.toml")
+
+
+def test_tiny_anytime_grid_runs_records_and_reports(tmp_path):
+    config = tiny_config(tmp_path)
+    assert config.beside == ("auction",)
+    records = Records(tmp_path / "anytime.jsonl")
+    run_anytime(config, records, workers=1, cache_dir=tmp_path / "cache")
+    solves = solve_records(records, config)
+    assert sorted((r["solver"], r["budget_s"], r["seed"]) for r in solves) == [
+        ("auction", None, 0), ("lkh3-minmax", 0.2, 0), ("lkh3-minmax", 0.2, 1),
+        ("ortools-minmax", 0.2, 0), ("ortools-minmax", 0.2, 1)]
+    assert all(r["status"] == "ok" and r["max_distance_m"] >= r["lower_bound_m"] for r in solves)
+    assert all(r["solve_time_s"] <= 0.3 for r in solves if r["budget_s"] == 0.2)
+
+    run_anytime(config, Records(tmp_path / "anytime.jsonl"), workers=1, cache_dir=tmp_path / "cache")
+    assert len(solve_records(Records(tmp_path / "anytime.jsonl"), config)) == 5  # nothing redone
+
+    provenance = records.find(kind="provenance", study="anytime")
+    csv, md, png = write_anytime(tmp_path / "out", solves, provenance, "mrtpp reproduce anytime")
+    assert len(pd.read_csv(csv)) == 5 and png.stat().st_size > 0
+    text = md.read_text()
+    assert "mrtpp reproduce anytime" in text and "| T10R2 | `lkh3-minmax` | 0.2 | 2 |" in text
