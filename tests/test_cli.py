@@ -61,7 +61,8 @@ def test_paths_csv_has_the_design_columns(tmp_path):
     result = mrtpp("paths", "--map", "large", "--cases", cases, "--planners", "ovs,exact", "--out", out)
     assert result.returncode == 0, result.stderr
     rows = list(csv.DictReader(out.open()))
-    assert list(rows[0]) == ["case", "planner", "length_m", "time_ms", "waypoints", "collision_free", "status"]
+    assert list(rows[0]) == ["case", "planner", "length_m", "time_ms", "waypoints", "collision_free", "status",
+                             "expansions"]
     assert [(r["case"], r["planner"]) for r in rows] == [("0", "ovs"), ("1", "ovs"), ("0", "exact"), ("1", "exact")]
     assert all(r["collision_free"] == "True" and r["status"] == "ok" for r in rows)
     by = {(r["case"], r["planner"]): float(r["length_m"]) for r in rows}
