@@ -52,7 +52,8 @@ def test_smoke_grid_with_every_registered_solver(tmp_path):
     assert list(table[0]) == COLUMNS and len(table) == 2 * len(registry.TASK_SOLVERS)
     assert "**" in (tmp_path / "test.md").read_text()
     assert (tmp_path / "test.png").stat().st_size > 0 and (tmp_path / "test-routes.png").stat().st_size > 0
-    assert len(written) == 4
+    assert (tmp_path / "test-tradeoff.png").stat().st_size > 0
+    assert len(written) == 5
     again = run_grid(config, tmp_path, LocalExecutor(2), workers=2)
     assert again.runs == 0 and again.skipped == expected
 

@@ -8,9 +8,10 @@ from pathlib import Path
 from mrtpp import registry
 from mrtpp.bench.config import BenchConfig
 from mrtpp.maps import load_map
-from mrtpp.report.plots import plot_groups, plot_routes
+from mrtpp.report.plots import plot_groups, plot_routes, plot_tradeoff
 from mrtpp.scenario import draw_instance
 from mrtpp.report.tables import summarise, write_tables
+from mrtpp.report.vs_paper import write_table1_vs_paper
 
 
 def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
@@ -48,6 +49,9 @@ def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: 
                  best_known_m: dict[str, float] | None = None) -> list[Path]:
     """Write ``<name>.csv``, ``<name>.md`` and ``<name>.png`` under ``results_dir``; return the paths.
 
+    Also ``<name>-tradeoff.png`` (time against largest route) and, for a grid with any of Table I's
+    instances, ``<name>-vs-paper.csv`` and ``.md`` (:mod:`mrtpp.report.vs_paper`).
+
     ``best_known_m`` maps problem hashes to best-known largest routes (metres) for the gap columns.
     """
     results_dir = Path(results_dir)
@@ -56,7 +60,9 @@ def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: 
     table = summarise(mine, [entry.label for entry in config.solvers], instances, best_known_m)
     written = list(write_tables(table, results_dir / name, provenance(config, mine)))
     if not table.empty:
-        written.append(plot_groups(table, results_dir / f"{name}.png"))
+        written.append(plot_groups(table, results_dir / f"{name}.png", name))
+        written.append(plot_tradeoff(table, results_dir / f"{name}-tradeoff.png", name))
+        written += write_table1_vs_paper(table, results_dir / f"{name}-vs-paper", name)
         picture = plot_instance_routes(config, mine, results_dir / f"{name}-routes.png")
         if picture is not None:
             written.append(picture)
