@@ -160,6 +160,7 @@ class _Matching:
         return bound
 
     def eligible(self, z: float) -> np.ndarray:
+        """(R, T) pairs whose round trip is within ``z`` and the robot's ``max_distance``."""
         return self.allowed & (self.legs.round_trip <= z)
 
     def feasible(self, z: float, eligible: np.ndarray) -> bool:

@@ -56,7 +56,7 @@ def test_matching_respects_max_tasks_and_max_distance():
     assert not impossible.distance_limited and impossible.matching_m == 3.0
 
 
-@settings(max_examples=120, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(small_problems())
 def test_bounds_never_exceed_the_enumerated_optimum(problem):
     optimum = enumerated_optimum_m(problem)

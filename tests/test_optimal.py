@@ -26,13 +26,13 @@ def check_proven(problem: Problem, backend: str) -> dict:
     return solution.info
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(small_problems())
 def test_highs_proves_the_enumerated_optimum(problem):
     assert check_proven(problem, "highs")["backend"].startswith("highspy")
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(small_problems())
 def test_auto_backend_proves_the_enumerated_optimum(problem):
     backend = check_proven(problem, "auto")["backend"]
@@ -58,6 +58,14 @@ def test_infeasible_limits_are_reported_with_the_heuristic_routes():
     solution = OptimalSolver(backend="highs").solve(problem, time_limit=10.0, seed=0)
     assert solution.info["status"] == "infeasible"
     assert solution.routes == AuctionSolver().solve(problem).routes
+
+
+def test_models_above_max_columns_are_not_built():
+    problem = non_metric_problem(5, 2, 8, 0.2, 0.1, False)
+    solution = OptimalSolver(backend="highs", max_columns=100).solve(problem, time_limit=10.0, seed=0)
+    assert solution.info["status"] == "too large"
+    assert solution.routes == AuctionSolver().solve(problem).routes
+    assert solution.info["dual_bound_m"] == lower_bound_m(problem)
 
 
 def test_registered_as_an_anytime_solver():

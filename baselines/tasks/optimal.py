@@ -21,27 +21,41 @@ with ``rt`` the closed round trips of :mod:`mrtpp.bounds` (a robot serving ``j``
 ``rt[k, j]``, so these rows and the bound on ``z`` are valid cuts, not restrictions). The
 multi-commodity flow is the compact form of the subtour-elimination constraints: its LP relaxation is
 as strong as all of them (a single-commodity flow was measured too: on the T10R2 draw below it had not
-proven the optimum at 40 s, where this model proved it in 27 s). The heuristic start (the ``auction`` solver's routes, when feasible) is passed to the
-MILP as its first incumbent and also prunes the model before it is built: an arc ``a -> b`` of robot
+proven the optimum at 40 s, where this model proved it in 27 s). The heuristic start (the ``auction``
+solver's routes, when feasible) is passed to the MILP as its first incumbent and also prunes the model
+before it is built: an arc ``a -> b`` of robot
 ``k`` is left out when every route through it (at least ``out[k, a] + c[k, a, b] + back[b, k]`` in the
 closure) is longer than the start's largest route or the robot's ``max_distance``; the start itself
 survives the pruning, so the optimum is never lost.
 
 Backends: ``gurobi`` (gurobipy; its size-limited licence refuses models above 2000 variables or
-constraints, about ``T = 14`` with 3 robots), ``highs`` (highspy), ``auto`` (gurobipy when it imports and
-its licence admits the model, else HiGHS); both on one thread, with a relative gap of 0.
+constraints: on the draws below it admits ``T = 8`` with 2 or 3 robots; ``T = 10`` with 2 is at the edge),
+``highs`` (highspy), ``auto`` (gurobipy when it imports and its licence admits the model, else
+HiGHS); both on one thread, with a relative gap of 0.
 The solver is anytime: it stops at ``budget_s`` (or the usable share of ``time_limit``) and returns
 the best routes found. ``info["status"]`` is ``"optimal"`` (proven), ``"time limit"`` or
-``"infeasible"`` (no solution meets ``max_tasks`` and ``max_distance``; the start's routes are returned);
+``"infeasible"`` (no solution meets ``max_tasks`` and ``max_distance``; the start's routes are returned)
+or ``"too large"`` (see ``max_columns``);
 ``info["dual_bound_m"]`` is the MILP's bound on the optimum, never below the closure bound on ``z`` (a
 valid lower bound on the largest route of any feasible solution),
 ``info["backend"]`` the backend that ran.
 
-Measured here (2-core machine, other jobs running, 60 s limit, HiGHS through ``backend="highs"``;
-time to proof, median over 3 seeds of the instance draw; ``>60`` = stopped at the limit, with the mean
-remaining gap to the dual bound):
+Measured here with ``backend="highs"``, ``budget_s = 60``, on the 2-core machine while other jobs kept
+its load average at 5-12 (times are therefore inflated, perhaps 2-4x); two draws per cell (seeds 0, 1);
+no ``max_distance``, ``max_tasks = 15``. "ovs": ``draw_instance`` on the built-in large map with OVS
+matrices; "random": points in a 6 km square, Euclidean legs, 20% made 1.3-3x longer and 10% 0.1-0.7x as
+long (asymmetric, non-metric). A time is a proof; ``>60`` stopped at the budget (gap: best largest route
+over the dual bound). Each cell is ``OptimalSolver(backend="highs", budget_s=60).solve`` on one draw
+(columns x rows of the seed-0 model in brackets).
 
-TODO
+    ovs     T6R2   0.6 s, 3.8 s      [295 x 365]       random  T6R2   0.2 s, 0.2 s
+            T6R3   0.7 s, 0.8 s      [294 x 415]               T6R3   0.0 s, 1.0 s
+            T8R2   3.7 s, 7.5 s      [711 x 804]               T8R2   4.2 s, 3.1 s
+            T8R3   3.0 s, 7.2 s      [916 x 1063]              T8R3   5.0 s, 20.4 s
+            T10R2  45.5 s, 31.3 s    [1893 x 1977]             T10R2  10.2 s, 28.1 s
+            T10R3  17.7 s, 24.1 s    [2335 x 2496]             T10R3  2.9 s, 32.5 s
+            T12R2  >60 (1.1%), >60 (7.0%)                      T12R2  52.1 s, >60 (14.3%)
+            T12R3  >60 (3.7%), 57.4 s                          T12R3  16.3 s, >60 (70.7%)
 """
 
 from __future__ import annotations
@@ -68,11 +82,14 @@ class OptimalSettings:
     backend : ``"auto"``, ``"gurobi"`` or ``"highs"``.
     budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
     warm_start : start from the ``auction`` solver's routes when they are feasible.
+    max_columns : larger models are not built (the flow grows as ``R T^3``; ``T = 30`` with 5 robots
+        already needs about 10^5 columns): the start's routes are returned with status ``"too large"``.
     """
 
     backend: str = "auto"
     budget_s: float | None = None
     warm_start: bool = True
+    max_columns: int = 200_000
 
 
 @dataclass(frozen=True)
@@ -118,8 +135,9 @@ def _arcs(problem: Problem, upper_m: float) -> tuple[np.ndarray, ...]:
     return robot, tail, head, cost[robot, tail, head], legs.round_trip
 
 
-def _model(problem: Problem, upper_m: float, lower_m: float) -> _Model:
-    """Build the MILP of the module docstring over the arcs kept by :func:`_arcs`."""
+def _model(problem: Problem, upper_m: float, lower_m: float, max_columns: int) -> _Model | None:
+    """Build the MILP of the module docstring over the arcs kept by :func:`_arcs` (``None`` when it would
+    have more than ``max_columns`` columns)."""
     R, T = problem.n_robots, problem.n_tasks
     robot, tail, head, arc_cost, round_trip = _arcs(problem, upper_m)
     E = len(robot)
@@ -132,6 +150,8 @@ def _model(problem: Problem, upper_m: float, lower_m: float) -> _Model:
     pairs = into[:, None] & (tail[:, None] != np.arange(T)[None] + 1) & served[robot]
     flow_arc, flow_commodity = np.nonzero(pairs)
     F = len(flow_arc)
+    if E + F > max_columns:
+        return None
     x, f = np.arange(E), E + np.arange(F)
     y = E + F + np.arange(R * T).reshape(R, T)
     L = E + F + R * T + np.arange(R)
@@ -363,7 +383,11 @@ class OptimalSolver:
         use_start = s.warm_start and start_eval.feasible
         upper_m = start_eval.max_distance_m if use_start else math.inf
         bound_m = lower_bounds(problem).best_m
-        model = _model(problem, upper_m, min(bound_m, upper_m))
+        model = _model(problem, upper_m, min(bound_m, upper_m), s.max_columns)
+        if model is None:
+            return Solution(heuristic, {**self.params, "backend": None, "status": "too large",
+                                        "dual_bound_m": bound_m, "gurobi_skipped": None,
+                                        "warm_start": "auction" if use_start else None, "seed": seed})
         start = _start_vector(model, problem, heuristic) if use_start else None
         outcome, skipped = solve_milp(model, start, backend=s.backend, time_limit_s=deadline.remaining_s(), seed=seed)
         routes = _routes(model, outcome.values) if outcome.values is not None else heuristic
