@@ -3,7 +3,7 @@
 - OVS and exact single queries on 200 seeded free start/goal pairs (milliseconds per query);
 - the OVS cost matrices of a seeded T200R20 instance, one worker process (seconds per build);
 - ``auction`` and ``lrca`` on seeded T200R20 and T500R50 instances whose matrices come from the exact
-  planner (milliseconds per solve);
+  planner, and ``auction-ls`` (default rounds) on the T500R50 one (milliseconds per solve);
 - one whole benchmark run of ``auction`` on T200R20 through the harness (fork, warm-up, solve, pipe,
   evaluation, SQLite commit; milliseconds per run): its excess over the bare solve is the harness overhead.
 
@@ -103,6 +103,8 @@ def workloads() -> list[Workload]:
         return state[spec]
 
     def solver_load(solver: str, spec: str) -> Workload:
+        key = solver.replace("-", "_")
+
         def solve_once():
             return task_solver(solver)().solve(problem_for(spec), time_limit=600.0, seed=0)
 
@@ -113,9 +115,9 @@ def workloads() -> list[Workload]:
 
         def quality():
             evaluation = evaluate(problem_for(spec), Solution(solve_once().routes))
-            return {f"{solver}_{spec}_largest_m": round(evaluation.max_distance_m, 6)}
+            return {f"{key}_{spec}_largest_m": round(evaluation.max_distance_m, 6)}
 
-        return Workload(f"{solver}_{spec}", "ms", lambda: problem_for(spec), run, quality, 15, 45,
+        return Workload(f"{key}_{spec}", "ms", lambda: problem_for(spec), run, quality, 15, 45,
                         per=SOLVES_PER_SAMPLE)
 
     def harness_run():
@@ -132,6 +134,7 @@ def workloads() -> list[Workload]:
              Workload("ovs_matrix_T200R20", "s", matrix_prepare, matrix_run, lambda: {}, 3, 7, warm_up=False)]
     for spec in ("T200R20", "T500R50"):
         loads += [solver_load("auction", spec), solver_load("lrca", spec)]
+    loads.append(solver_load("auction-ls", "T500R50"))
     loads.append(Workload("harness_auction_T200R20", "ms", lambda: problem_for("T200R20"), harness_run,
                           lambda: {}, 5, 11, per=HARNESS_RUNS, checked=False))
     return loads

@@ -24,6 +24,7 @@ PATH_PLANNERS: dict[str, str] = {
 
 TASK_SOLVERS: dict[str, str] = {
     "auction": "mrtpp.auction:AuctionSolver",
+    "auction-ls": "mrtpp.local_search:AuctionLSSolver",
     "lrca": "baselines.tasks.lrca:LRCASolver",
     "cbba": "baselines.tasks.cbba:CBBASolver",
     "ortools": "baselines.tasks.ortools_routing:ORToolsSolver",
