@@ -81,6 +81,10 @@ class Claim:
     holds: bool | None
     evidence: str
 
+    def __post_init__(self):
+        if self.holds is not None:
+            object.__setattr__(self, "holds", bool(self.holds))
+
     @property
     def verdict(self) -> str:
         """``holds``, ``does not hold`` or ``not checked``."""
@@ -177,8 +181,8 @@ def compare_table1(table: pd.DataFrame, paper: pd.DataFrame) -> pd.DataFrame:
 
 def _instances(table: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     """(instance, its rows indexed by solver) per (group, instance) of ``table``, in table order."""
-    return [(instance, part.set_index("solver")) for (_, instance), part
-            in table.groupby(["group", "instance"], sort=False)]
+    indexed = table.set_index("solver")
+    return [(instance, part) for (_, instance), part in indexed.groupby(["group", "instance"], sort=False)]
 
 
 def _seconds(value: float) -> str:
