@@ -7,9 +7,12 @@ plans every ordered pair separately (its paths are not symmetric). A planner wit
 (``plan_lengths``, e.g. OVS) is called per source with that source's targets; any other planner is
 called pair by pair. The work is cut into blocks of consecutive source points (:func:`source_blocks`),
 computed here, in forked worker processes or on a Dask cluster (``scheduler``), and every block's rows
-are copied straight into the three matrices: the builder never holds an all-points square, a list of
-pairs or more than a few blocks beside the result (``8 (T^2 + 2 R T)`` bytes). Every block is computed
-by the same code wherever it runs, so all three ways give the same matrices to the bit. Results are
+are copied straight into the three matrices: the builder never holds a list of pairs or more than a
+few blocks beside the result (``8 (T^2 + 2 R T)`` bytes). A batch planner runs as one block here (the
+exact planner then tests each straight segment once for both directions, 1.5x faster than by blocks,
+at the price of a few all-points squares while it runs) and by blocks on a cluster, each worker
+holding only its block, the planner and the points. A block's rows do not depend on how the sources
+were cut, so every way gives the same matrices to the bit. Results are
 cached under ``cache_dir`` keyed by a hash of the map geometry, the planner, its parameters and the
 points: one uncompressed ``.npz`` of the three float64 matrices and the build time.
 """
@@ -106,8 +109,8 @@ def _block_targets(source: int, n_robots: int, n_points: int, plan_returns: bool
 class MatrixWork:
     """What a worker needs to compute blocks of rows: the planner, the points and the pair rule.
 
-    ``target_legs`` is the planner's ``node_legs(points)`` for a batch planner that offers it (computed
-    once per build and reused by every block).
+    ``target_legs`` is the planner's ``node_legs(points)`` for a batch planner that offers it and runs
+    by blocks (computed once per build and reused by every block).
     """
 
     planner: object
@@ -117,8 +120,9 @@ class MatrixWork:
     target_legs: np.ndarray | None = None
 
     @classmethod
-    def prepare(cls, planner, points: np.ndarray, n_robots: int, plan_returns: bool) -> "MatrixWork":
-        batch = hasattr(planner, "length_matrix") and hasattr(planner, "node_legs")
+    def prepare(cls, planner, points: np.ndarray, n_robots: int, plan_returns: bool, blocks: bool) -> "MatrixWork":
+        """The work of one build; ``blocks``: a batch planner will run by blocks (compute its target legs)."""
+        batch = blocks and hasattr(planner, "length_matrix") and hasattr(planner, "node_legs")
         return cls(planner, points, n_robots, plan_returns, planner.node_legs(points) if batch else None)
 
     def pairs_in(self, a: int, b: int) -> int:
@@ -207,6 +211,8 @@ def _fill(work: MatrixWork, matrices: _Matrices, workers: int, scheduler: str | 
 
     if scheduler is not None:
         _fill_on_cluster(scheduler, work, finished)
+    elif hasattr(work.planner, "length_matrix"):
+        finished(0, len(work.points), work.rows(0, len(work.points)))
     elif workers <= 1:
         for a, b in source_blocks(len(work.points), 1):
             finished(a, b, work.rows(a, b))
@@ -277,6 +283,7 @@ def build_cost_matrices(
     cache_dir: str | Path | None = Path("results/cache"),
     progress: Progress | None = None,
     scheduler: str | None = None,
+    reuse_cache: bool = True,
 ) -> CostMatrices:
     """Build (or load from the cache) the three cost matrices of ``instance`` with ``planner``.
 
@@ -295,6 +302,8 @@ def build_cost_matrices(
     scheduler
         Address of a Dask scheduler (``tcp://host:8786``): the blocks of rows are computed on its
         workers instead of local processes; the matrices are the same to the bit.
+    reuse_cache
+        ``False``: build even when the cache has the matrices (to time the build), then store them.
 
     Raises
     ------
@@ -310,7 +319,7 @@ def build_cost_matrices(
     n_pairs = n_ordered_pairs(n_robots, n_tasks, plan_returns)
     key = cache_key(pmap, planner, {**planner_obj.params, "return_legs": return_legs}, points)
     cache_file = Path(cache_dir) / f"{key}.npz" if cache_dir is not None else None
-    if cache_file is not None and cache_file.exists():
+    if reuse_cache and cache_file is not None and cache_file.exists():
         with np.load(cache_file) as stored:
             if progress:
                 progress(n_pairs, n_pairs)
@@ -319,7 +328,7 @@ def build_cost_matrices(
 
     workers = (os.cpu_count() or 1) if workers is None else workers
     start = time.perf_counter()
-    work = MatrixWork.prepare(planner_obj, points, n_robots, plan_returns)
+    work = MatrixWork.prepare(planner_obj, points, n_robots, plan_returns, blocks=scheduler is not None)
     matrices = _Matrices(n_robots, n_tasks, plan_returns)
     _fill(work, matrices, workers, scheduler, progress)
     C_rt, C_t, C_tr = matrices.finish()

@@ -83,7 +83,7 @@ def _build_child(conn, map_spec: str, instance, planner: str, robot_radius_m: fl
     tracemalloc.start()
     begin = time.perf_counter()
     matrices = build_cost_matrices(pmap, instance, planner, robot_radius_m=robot_radius_m, workers=workers,
-                                   cache_dir=Path(cache_dir), scheduler=scheduler)
+                                   cache_dir=Path(cache_dir), scheduler=scheduler, reuse_cache=False)
     wall_s = time.perf_counter() - begin
     traced_peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
     conn.send({"build_time_s": matrices.build_time_s, "wall_s": wall_s, "cached": matrices.cached,
@@ -100,8 +100,8 @@ def measure_build(config: BenchConfig, instance, planner: str, *, workers: int, 
     Returns the build time (s), the wall time with the planner's construction, the process's resident
     memory before the build and its peak (MiB, ``ru_maxrss``), the peak of what Python and NumPy
     allocated during the build (``tracemalloc``; numba's own allocations are not traced), and the
-    peak of the worker processes with ``workers > 1``. The matrices land in ``cache_dir``; a build
-    found there is reported with ``cached`` and the time it took when it was built.
+    peak of the worker processes with ``workers > 1``. The matrices are built even when ``cache_dir``
+    has them (same values; the build is what is measured) and stored there.
     """
     context = multiprocessing.get_context("spawn")
     receive, send = context.Pipe(duplex=False)
@@ -111,8 +111,10 @@ def measure_build(config: BenchConfig, instance, planner: str, *, workers: int, 
     send.close()
     try:
         result = receive.recv()
-    finally:
+    except EOFError:
         child.join()
+        raise RuntimeError(f"{instance.name}: the {planner} matrix build died (exit code {child.exitcode})") from None
+    child.join()
     return result
 
 
