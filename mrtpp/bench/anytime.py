@@ -94,7 +94,13 @@ def solver_entries(config: AnytimeConfig) -> list[tuple[SolverEntry, float | Non
     """Every solver column: its entry (the budget in its settings), the budget and the seeds it runs."""
     columns = [(SolverEntry(name, name, {"budget_s": budget}), budget, config.seeds)
                for budget in config.budgets_s for name in config.anytime]
-    return columns + [(SolverEntry(name, name), None, (0,)) for name in config.beside]
+    # a solver beside them runs as it is: one that could take a budget (auction-ls) is given none
+    return columns + [(SolverEntry(name, name, {"budget_s": None} if _takes_budget(name) else {}), None, (0,))
+                      for name in config.beside]
+
+
+def _takes_budget(name: str) -> bool:
+    return bool(getattr(registry.task_solver(name), "anytime", False))
 
 
 def run_anytime(config: AnytimeConfig, records: Records, *, workers: int, cache_dir: Path,
