@@ -125,9 +125,9 @@ def _place_labels(fig: Figure, labels: list[tuple]) -> None:
     :data:`LABEL_OFFSETS` where it stays inside its axes and overlaps no label placed before (the first
     one when none is free).
 
-    The figure is drawn once first, so that the layout, and with it every label's extent, is final.
+    The figure's layout is computed first (without rendering), so that every label's extent is final.
     """
-    fig.canvas.draw()
+    fig.draw_without_rendering()
     renderer = fig.canvas.get_renderer()
     placed = []
     for ax, x, y, text, colour, size in labels:
