@@ -8,14 +8,19 @@ each robot back to its own depot) and never makes a route that already breaks on
 asymmetric and non-metric: every move is priced on directed arcs and checked on the route lengths
 recomputed leg by leg in the evaluator's order.
 
-- between routes (granular: a task and its ``neighbours`` nearest tasks and nearest depots): relocate a
-  segment of 1 to 3 tasks (kept in order) next to a neighbour, swap two tasks, exchange route tails
-  (2-opt*, no reversal);
+- between routes (granular: a task and its ``neighbours`` nearest tasks and ``NEAR_DEPOTS`` nearest
+  depots): relocate a segment of 1 to 3 tasks (kept in order) next to a neighbour, swap two tasks,
+  exchange route tails (2-opt*, no reversal);
 - inside a route: or-opt (a segment of 1 to 3 tasks elsewhere, kept in order) and 2-opt (the reversal is
   priced on the reversed arcs);
 - perturbation: ruin a few tasks around a random task of the longest route and recreate them one by one
-  where the largest route grows least (then the shortest detour); the perturbed solution is kept when its
-  sorted lengths are not worse than the current ones, the best is returned.
+  where the largest route grows least (then the shortest detour, randomly priced up to ``NOISE`` higher),
+  then a local search of the routes within ``FOCUS`` of the largest; the perturbed solution is kept when
+  its sorted lengths are not worse than the current ones, and the best is returned.
+
+The first local search also leaves routes shorter than ``START_FOCUS`` of the largest alone: improving
+the short routes of a large fleet costs most of the time and does not shorten the largest route (moves
+between a long route and a short one are still made).
 
 Stopping: by default after ``DEFAULT_ITERATIONS`` perturbations, so a seed gives the same routes on any
 machine; ``budget_s`` alone searches until that budget is spent (anytime, not repeatable), and with both
@@ -35,7 +40,7 @@ from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution, evaluate
 
 DEFAULT_ITERATIONS = 100
-"""Perturbations of a default solve: about 50 ms on T500R50 on the 2-core development machine."""
+"""Perturbation rounds of a default solve (a T500R50 solve takes about 50 ms on the development machine)."""
 
 NEIGHBOURS = 16  # nearest tasks of each task that the moves between routes try
 NEAR_DEPOTS = 4  # nearest depots of each task, for moves to the ends of (possibly empty) routes
@@ -43,6 +48,7 @@ MAX_SEGMENT = 3  # longest segment an or-opt or relocation moves
 RUIN_MIN, RUIN_MAX = 3, 8  # tasks removed by one perturbation
 START_FOCUS = 0.97  # the first local search leaves routes shorter than this share of the largest alone
 FOCUS = 0.97  # and so does the local search after each perturbation
+NOISE = 0.3  # a perturbation's detours are priced up to this share higher, at random (diversification)
 SAFETY_FRACTION = 0.9  # share of the failure limit the search may use (as the baselines' Deadline)
 EPS_M = 1e-7  # screening tolerance on lengths priced by arc differences (metres)
 UNLIMITED = 2**62
@@ -424,11 +430,12 @@ def _local_search(dirty, seq, n_route, length, fwd, route_of, pos_of, near_task,
 
 @njit(cache=True)
 def _ruin_recreate(seq, n_route, length, fwd, route_of, pos_of, near_task, dirty, removed, D, max_tasks,
-                   max_distance, n_tasks):
+                   max_distance, n_tasks, noise):
     """Perturbation: take out a random task of the longest route and its nearest tasks, then reinsert them.
 
     Tasks go back one by one, in random order, where the largest route stays lowest, then where the
-    detour is shortest, within ``max_tasks`` and ``max_distance``. False when a task fits nowhere (the
+    detour, priced up to ``noise`` higher at random, is shortest, within ``max_tasks`` and
+    ``max_distance``. False when a task fits nowhere (the
     caller restores the current solution). Marks every changed route dirty.
     """
     n_robots = len(n_route)
@@ -470,8 +477,9 @@ def _ruin_recreate(seq, n_route, length, fwd, route_of, pos_of, near_task, dirty
                 if length[robot] + detour > max_distance[robot]:
                     continue
                 grown = max(top, length[robot] + detour)
-                if grown < best_top or (grown == best_top and detour < best_detour):
-                    best_robot, best_at, best_top, best_detour = robot, g, grown, detour
+                priced = detour * (1.0 + noise * np.random.random())
+                if grown < best_top or (grown == best_top and priced < best_detour):
+                    best_robot, best_at, best_top, best_detour = robot, g, grown, priced
         if best_robot < 0:
             return False
         n = n_route[best_robot]
@@ -504,7 +512,7 @@ def _now_s():
 
 @njit(cache=True)
 def _search(routes, n_route, D, near_task, near_depot, max_tasks, max_distance, iterations, stop_at_s, seed,
-            start_focus, focus):
+            start_focus, focus, noise):
     """Iterated local search from ``routes`` / ``n_route`` (overwritten in place with the best found).
 
     Or-opt and 2-opt in every route, a local search of the routes within ``start_focus`` of the
@@ -544,7 +552,7 @@ def _search(routes, n_route, D, near_task, near_depot, max_tasks, max_distance, 
         rounds += 1
         dirty[:] = False
         if _ruin_recreate(seq, n_route, length, fwd, route_of, pos_of, near_task, dirty, removed, D, max_tasks,
-                          max_distance, n_tasks):
+                          max_distance, n_tasks, noise):
             moves += _local_search(dirty, seq, n_route, length, fwd, route_of, pos_of, near_task, near_depot, buf_a,
                                    buf_b, D, max_tasks, max_distance, n_tasks, focus)
             if _sorted_below(length, current[2], True):
@@ -576,7 +584,7 @@ class AuctionLSSolver:
     iterations : perturbation rounds; ``None`` means ``DEFAULT_ITERATIONS`` without a budget and no
         round limit with one.
     budget_s : search budget in seconds (``None``: the rounds alone stop the search, deterministically).
-    neighbours : nearest tasks and depots each task's moves between routes consider.
+    neighbours : nearest tasks each task's moves between routes consider.
 
     The same seed gives the same routes whenever the rounds, not the clock, end the search.
     """
@@ -617,7 +625,7 @@ class AuctionLSSolver:
                                                  min(NEAR_DEPOTS, problem.n_robots))
         done, moves, kept, improved, timed_out = _search(
             routes, n_route, joined_matrix(problem), near_task, near_depot, problem.max_tasks, problem.max_distance,
-            rounds, begin_s + search_s, seed % 2**32, START_FOCUS, FOCUS)
+            rounds, begin_s + search_s, seed % 2**32, START_FOCUS, FOCUS, NOISE)
         info = {"start": "auction", "start_largest_m": evaluate(problem, start).max_distance_m,
                 "iterations": int(done), "moves_accepted": int(moves), "perturbations_kept": int(kept),
                 "best_improvements": int(improved), "seed": seed,
