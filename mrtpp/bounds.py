@@ -131,7 +131,8 @@ def closure(problem: Problem) -> Closure:
     D = task_closure(problem.C_t)
     out = min_plus(problem.C_rt, D)
     back = min_plus(D, problem.C_tr)
-    others = D + np.diag(np.full(problem.n_tasks, np.inf))
+    others = D.copy()  # diagonal set in place: no second T x T array for it
+    np.fill_diagonal(others, np.inf)
     return Closure(out, back, out + back.T, others.min(axis=1), others.min(axis=0))
 
 

@@ -23,10 +23,11 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from mrtpp.bench.scaling import growth_exponent  # noqa: E402
 
-SCALING_COLUMNS = ["tasks", "robots", "instance", "solver", "status", "time_s_mean", "dist_km_mean", "lb_km",
-                   "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "solve_peak_rss_mb",
-                   "ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb",
-                   "problem_time_s", "note"]
+SIZE_COLUMNS = ["ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb", "problem_time_s"]
+"""Per-size columns repeated on each of its rows: matrix build times (s) and peaks (MiB), bound set-up (s)."""
+SCALING_COLUMNS = ["tasks", "robots", "instance", "matrices", "solver", "status", "time_s_mean", "dist_km_mean",
+                   "lb_km", "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "solve_peak_rss_mb",
+                   *SIZE_COLUMNS, "note"]
 
 
 def _matrix_columns(records: list[dict]) -> dict[str, dict]:
@@ -35,7 +36,7 @@ def _matrix_columns(records: list[dict]) -> dict[str, dict]:
         if r.get("kind") == "matrix":
             size = sizes.setdefault(r["instance"], {})
             size[f"{r['planner']}_build_s"] = r["build_time_s"]
-            size[f"{r['planner']}_build_peak_rss_mb"] = None if r["cached"] else r["peak_rss_mb"]
+            size[f"{r['planner']}_build_peak_rss_mb"] = r["peak_rss_mb"]
         elif r.get("kind") == "problem":
             sizes.setdefault(r["instance"], {})["problem_time_s"] = r["problem_time_s"]
     return sizes
@@ -52,8 +53,10 @@ def _note(record: dict) -> str:
 
 
 def scaling_table(solves: list[dict], records: list[dict]) -> pd.DataFrame:
-    """One row per size and solver of the OVS-matrix solves (columns :data:`SCALING_COLUMNS`)."""
-    ovs = [r for r in solves if r["matrices"] == "ovs"]
+    """One row per size and solver (columns :data:`SCALING_COLUMNS`): the OVS-matrix solves, and the
+    exact-matrix ones at a size that has no OVS solves (its OVS matrices were not built)."""
+    with_ovs = {r["instance"] for r in solves if r["matrices"] == "ovs"}
+    ovs = [r for r in solves if r["matrices"] == "ovs" or r["instance"] not in with_ovs]
     best: dict[str, float] = {}
     for r in ovs:
         if r["status"] == "ok":
@@ -67,13 +70,14 @@ def scaling_table(solves: list[dict], records: list[dict]) -> pd.DataFrame:
         lb_m = bounds.get(r["instance"], math.nan)
         bk_m = best.get(r["instance"], math.nan)
         rows.append({
-            "tasks": r["tasks"], "robots": r["robots"], "instance": r["instance"], "solver": r["solver"],
+            "tasks": r["tasks"], "robots": r["robots"], "instance": r["instance"], "matrices": r["matrices"],
+            "solver": r["solver"],
             "status": r["status"], "time_s_mean": r["solve_time_s"] if answered else math.nan,
             "dist_km_mean": dist_m / 1000, "lb_km": lb_m / 1000,
             "gap_pct_mean": 100 * (dist_m / lb_m - 1), "best_known_km": bk_m / 1000,
             "gap_best_known_pct_mean": 100 * (dist_m / bk_m - 1),
             "solve_peak_rss_mb": r.get("solve_peak_rss_mb", math.nan) if answered else math.nan,
-            **{key: sizes.get(r["instance"], {}).get(key) for key in SCALING_COLUMNS[12:17]},
+            **{key: sizes.get(r["instance"], {}).get(key) for key in SIZE_COLUMNS},
             "note": _note(r),
         })
     table = pd.DataFrame(rows, columns=SCALING_COLUMNS)
@@ -202,8 +206,7 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
     handled = largest_handled(table)
     summary = pd.DataFrame([{"solver": solver, "growth_exponent": slopes.get(solver, math.nan),
                              "largest_ok": handled.get(solver, "")} for solver in table["solver"].unique()])
-    shown = table.drop(columns=["ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb",
-                                "problem_time_s"])
+    shown = table.drop(columns=SIZE_COLUMNS)
     text = "\n\n".join([
         "# Scaling study: T100R10 to T5000R500 on the large map (OVS matrices)", origin,
         "## Solves\n\n" + markdown(shown, {"time_s_mean": 4, "dist_km_mean": 2, "lb_km": 2, "gap_pct_mean": 2,
