@@ -38,13 +38,18 @@ robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`
     (a run at the real 15 km limit returned a worse largest route than its own start);
   - each run aims at ``target = best - share x (best - bound)`` and starts from the best tour
     (``INITIAL_TOUR_FILE``); ``share`` starts at 0.5 and halves after every run that finds nothing
-    within its target (never below ``tolerance_m``); a failure proves nothing, so no floor rises;
+    within its target (never below ``tolerance_m``); a failure proves nothing, so no floor rises.
+    After 16 runs of 0.5 s (10 s on a quiet machine; LKH's limit is CPU time, so this count does not
+    depend on the load) on T200R20-s1-exact, seeds 0, 1, 2: 12195, 12171, 12273 m. Doubling ``share``
+    after a success gave 12279, 12179, 12337 m; starting at 0.25 and growing it by 1.5, 12209, 12399,
+    12215 m (the bound is 12033 m; the previous bisection: 12307, 12267, 12153 m at 10 s);
   - every run's ``TIME_LIMIT`` is ``run_share`` of the budget, at least ``min_run_s`` (0.5 s of a 10 s
     budget) with its own seed ``seed + 1 + k``: many seeds' worth of short searches rather than one
     long run whose tour is lost if it is still going at the deadline;
   - LKH-3's ``TIME_LIMIT`` is CPU time after reading the problem, so the wall clock decides: each
-    run's limit is cut to what the pace of the previous run (wall seconds per limit second; 2 to 3 on
-    this shared machine) says fits before the deadline, and a run still going then is killed. The
+    run's limit is cut to what the pace of the previous run (wall seconds per limit second: 1.5 at
+    load 2, 2 to 8 at load 5 to 12 on this 2-core machine) says fits before the deadline, and a run still
+    going then is killed (at load 10, 10 s finished 3 to 5 runs: 12412, 12641, 12515 m). The
     problem is printed once: the graphs of all targets share one scale and differ in their start arcs
     (``scale_m`` of :func:`adcvrp_graph`);
   - ``subgradient = false``: no subgradient ascent (``SUBGRADIENT = NO``). The ascent took 10 s of CPU
@@ -286,6 +291,7 @@ class LKH3Solver:
         self.settings = replace(self.profile, **settings)
         self.params = asdict(self.settings)
         self._session: lkh_runner.LKHSession | None = None
+        self._backend = lkh_runner.lkh_backend()
 
     def warm_up(self) -> None:
         """Start the LKH-3 child process (elkai imported), so that no timed solve pays for it."""
@@ -330,7 +336,7 @@ class LKH3Solver:
         """
         s = self.settings
         deadline = Deadline.begin(time_limit, s.budget_s)
-        info = {"lkh": lkh_runner.lkh_backend(), "seed": seed, "lkh_seed": seed + 1, **self.params}
+        info = {"lkh": self._backend, "seed": seed, "lkh_seed": seed + 1, **self.params}
         limit_m = s.distance_factor * problem.max_distance
         if s.minmax:
             with tempfile.TemporaryDirectory(prefix="mrtpp-lkh3-") as keep:

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 # The child keeps file descriptor 1 for its answers and points LKH's own prints at /dev/null. Each call
 # runs in a fork of it: elkai keeps state between calls (a second ADCVRP in one process crashes it), and
@@ -132,12 +133,54 @@ def tsplib_problem(
              "EDGE_WEIGHT_TYPE : EXPLICIT", "EDGE_WEIGHT_FORMAT : FULL_MATRIX"]
     lines += [f"{key} : {value}" for key, value in (header or {}).items()]
     lines.append("EDGE_WEIGHT_SECTION")
-    lines += [" ".join(map(str, row)) for row in weights.astype(np.int64).tolist()]
+    lines.append(matrix_text(weights))
     for section, rows in (sections or {}).items():
         lines.append(section)
         lines += rows
     lines.append("EOF")
     return "\n".join(lines) + "\n"
+
+
+@njit("int64(int64[:, :], uint8[:])", cache=True)
+def _write_rows(weights, out):
+    """Digits of the non-negative ``weights``, space-separated, one row a line, into ``out``; bytes used."""
+    pos = 0
+    for i in range(weights.shape[0]):
+        for j in range(weights.shape[1]):
+            if j > 0:
+                out[pos] = 32
+                pos += 1
+            value = weights[i, j]
+            first = pos
+            while True:
+                out[pos] = 48 + value % 10
+                pos += 1
+                value //= 10
+                if value == 0:
+                    break
+            last = pos - 1
+            while first < last:
+                out[first], out[last] = out[last], out[first]
+                first += 1
+                last -= 1
+        out[pos] = 10
+        pos += 1
+    return pos
+
+
+def matrix_text(weights: np.ndarray) -> str:
+    """The rows of a non-negative integer matrix as TSPLIB prints them (no trailing newline).
+
+    A numba kernel (compiled when this module is imported): printing the 651 x 651 matrix of a T500R50
+    transform with ``" ".join(map(str, row))`` took 0.6 s on this loaded machine, inside the solver's
+    clock.
+    """
+    weights = np.ascontiguousarray(weights, dtype=np.int64)
+    if weights.size and weights.min() < 0:
+        raise ValueError("TSPLIB weights must be non-negative")
+    width = len(str(int(weights.max()))) + 1 if weights.size else 1
+    out = np.empty(weights.size * width + weights.shape[0], dtype=np.uint8)
+    return out[:_write_rows(weights, out) - 1].tobytes().decode()
 
 
 def _parameter_text(params: dict[str, object]) -> str:
@@ -186,6 +229,7 @@ class LKHSession:
         self._child: subprocess.Popen | None = None
         self._ready = False
         self._buffer = b""
+        self._unread = 0
         self._folder = tempfile.TemporaryDirectory(prefix="mrtpp-lkh-")
         self._calls = 0
 
@@ -252,6 +296,8 @@ class LKHSession:
         for name, call in zip(names, calls):
             started = None
             try:
+                if self._child is not None:
+                    self._drain()
                 self.start(timeout_s=max(stop_at - time.perf_counter(), 0.0))
                 self._child.stdin.write(json.dumps(call).encode() + b"\n")
                 self._child.stdin.flush()
@@ -286,16 +332,24 @@ class LKHSession:
             os.kill(pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
-        try:
-            self._read_line(time.perf_counter() + 5.0)  # the killed call's answer
-        except LKHTimeout:
-            self._kill()
+        self._unread += 1  # its answer is read before the next call, not on the caller's clock
 
     def _launch(self) -> None:
         self._child = subprocess.Popen([sys.executable, "-c", _SERVER], stdin=subprocess.PIPE,
                                        stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         self._ready = False
         self._buffer = b""
+        self._unread = 0
+
+    def _drain(self) -> None:
+        """Read the answers of calls killed earlier; a child that does not give them is replaced."""
+        try:
+            while self._unread:
+                if self._read_line(time.perf_counter() + 5.0) is None:
+                    raise LKHTimeout("no answer")
+                self._unread -= 1
+        except LKHTimeout:
+            self._kill()
 
     def _read_line(self, stop_at: float) -> bytes | None:
         """The child's next answer line; ``None`` at end of file; :class:`LKHTimeout` past ``stop_at``."""

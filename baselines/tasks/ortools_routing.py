@@ -2,12 +2,16 @@
 
 The problem becomes a multi-depot vehicle routing model: node ``j < T`` is task ``j``, node ``T + i``
 is robot ``i``'s depot, where its vehicle starts and ends (``RoutingIndexManager(N, R, starts, ends)``).
-Arc costs are integer metres from ``C_rt``, ``C_t`` and ``C_tr`` (the released code passed kilometres
-as floats, which OR-Tools truncated to 0..6). A depot's start-to-end arc costs 0, so an empty route is
-free. A unit-demand dimension with each robot's ``max_tasks`` as capacity bounds the route sizes.
+Arc costs are integer metres from ``C_rt``, ``C_t`` and ``C_tr``. A depot's start-to-end arc costs 0, so
+an empty route is free. A unit-demand dimension with each robot's ``max_tasks`` as capacity bounds the
+route sizes.
 
 * ``ortools`` (paper profile, reference-behaviour section 5): minimise the total distance,
   PARALLEL_CHEAPEST_INSERTION, TABU_SEARCH, ``solution_limit = 100``, bounded by the failure limit.
+  ``compat="reference"`` (setting ``truncated_km``) hands OR-Tools the costs the released adapter did:
+  kilometres, truncated to integers by OR-Tools' integer callback (0 to 6 on the large map), so every
+  arc under a kilometre is free and the search sees only whole kilometres. The default keeps integer
+  metres. MEASURED_TRUNCATION
 * ``ortools-minmax``: adds a distance dimension whose capacity is each robot's ``max_distance`` (less
   0.5 m per leg, so the real route keeps it too). The objective is the total distance, plus 1000 per
   metre of the longest route (the global span), plus 100 per metre by which each route ends above the
@@ -46,6 +50,8 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from baselines.tasks.balanced_insertion import balanced_insertion
 from baselines.tasks.limits import Deadline
+from mrtpp.auction import check_compat
+from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution, lower_bound_m
 
 
@@ -66,6 +72,7 @@ class ORToolsSettings:
     neighbors_ratio : local-search operators look only at this share of each node's nearest
         neighbours (``ls_operator_neighbors_ratio``; 1 = all), at least ``min_neighbors`` of them.
     budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
+    truncated_km : arc costs in whole kilometres, truncated (the released adapter's); paper profile only.
     """
 
     first_solution: str = "PARALLEL_CHEAPEST_INSERTION"
@@ -77,25 +84,34 @@ class ORToolsSettings:
     min_neighbors: int = 1
     excess_cost_coefficient: int = 0
     budget_s: float | None = None
+    truncated_km: bool = False
 
 
 PAPER = ORToolsSettings()
 MINMAX = ORToolsSettings(first_solution="BALANCED_INSERTION", metaheuristic="GUIDED_LOCAL_SEARCH", solution_limit=None,
                          minmax=True, excess_cost_coefficient=100, budget_s=10.0)
 
-READ_BACK_S = 0.005
-"""Seconds kept from the budget for reading the routes back after the search (measured: under 2 ms)."""
+BACKEND = f"ortools {importlib.metadata.version('ortools')}"
+"""Recorded in every solution's ``info`` (looked up once: reading package metadata takes milliseconds)."""
+
+READ_BACK_S = 0.02
+"""Seconds kept from the budget for OR-Tools overrunning its time limit (15 to 80 ms here at load 10) and reading
+the routes back (under 2 ms)."""
 
 _STATUS = {v.number: v.name for v in routing_enums_pb2.RoutingSearchStatus.DESCRIPTOR.enum_types[0].values}
 
 
-def _node_matrix(problem: Problem) -> np.ndarray:
-    """Integer-metre arc costs over tasks ``0..T-1`` then depots ``T..T+R-1`` (depot to depot: 0)."""
+def _node_matrix(problem: Problem, truncated_km: bool = False) -> np.ndarray:
+    """Integer arc costs over tasks ``0..T-1`` then depots ``T..T+R-1`` (depot to depot: 0).
+
+    Rounded metres, or with ``truncated_km`` whole kilometres rounded down (the released adapter's).
+    """
     T, R = problem.n_tasks, problem.n_robots
+    integer = (lambda m: np.floor(m / 1000.0)) if truncated_km else np.rint
     cost = np.zeros((T + R, T + R), dtype=np.int64)
-    cost[:T, :T] = np.rint(problem.C_t)
-    cost[T:, :T] = np.rint(problem.C_rt)
-    cost[:T, T:] = np.rint(problem.C_tr)
+    cost[:T, :T] = integer(problem.C_t)
+    cost[T:, :T] = integer(problem.C_rt)
+    cost[:T, T:] = integer(problem.C_tr)
     np.fill_diagonal(cost, 0)
     return cost
 
@@ -126,8 +142,13 @@ class ORToolsSolver:
     name = "ortools"
     profile = PAPER
 
-    def __init__(self, **settings) -> None:
+    def __init__(self, compat: str = "default", **settings) -> None:
+        """``compat="reference"``: the released adapter's truncated kilometre costs (the paper profile only)."""
+        if check_compat(self.name, compat) == "reference":
+            settings = {**settings, "truncated_km": True}
         self.settings = replace(self.profile, **settings)
+        if self.settings.truncated_km and self.settings.minmax:
+            raise InputError(f"{self.name}: truncated kilometre costs (compat 'reference') are the paper profile's only")
         self.params = asdict(self.settings)
 
     def warm_up(self) -> None:
@@ -151,7 +172,7 @@ class ORToolsSolver:
         depots = [T + i for i in range(R)]
         manager = pywrapcp.RoutingIndexManager(T + R, R, depots, depots)
         routing = pywrapcp.RoutingModel(manager)
-        cost = _node_matrix(problem)
+        cost = _node_matrix(problem, s.truncated_km)
         arc = routing.RegisterTransitMatrix(cost.tolist())
         routing.SetArcCostEvaluatorOfAllVehicles(arc)
         demand = routing.RegisterUnaryTransitVector([1] * T + [0] * R)
@@ -196,7 +217,7 @@ class ORToolsSolver:
                     routes[robot].append(manager.IndexToNode(index))
                     index = assignment.Value(routing.NextVar(index))
         info = {
-            "backend": f"ortools {importlib.metadata.version('ortools')}",
+            "backend": BACKEND,
             "status": _STATUS.get(routing.status(), str(routing.status())),
             "search_s": searched_s,
             "search_limit_s": search_s,
