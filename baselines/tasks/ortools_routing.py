@@ -2,16 +2,12 @@
 
 The problem becomes a multi-depot vehicle routing model: node ``j < T`` is task ``j``, node ``T + i``
 is robot ``i``'s depot, where its vehicle starts and ends (``RoutingIndexManager(N, R, starts, ends)``).
-Arc costs are integer metres from ``C_rt``, ``C_t`` and ``C_tr``. A depot's start-to-end arc costs 0, so
-an empty route is free. A unit-demand dimension with each robot's ``max_tasks`` as capacity bounds the
-route sizes.
+Arc costs are integer metres from ``C_rt``, ``C_t`` and ``C_tr`` (the released code passed kilometres
+as floats, which OR-Tools truncated to 0..6). A depot's start-to-end arc costs 0, so an empty route is
+free. A unit-demand dimension with each robot's ``max_tasks`` as capacity bounds the route sizes.
 
 * ``ortools`` (paper profile, reference-behaviour section 5): minimise the total distance,
   PARALLEL_CHEAPEST_INSERTION, TABU_SEARCH, ``solution_limit = 100``, bounded by the failure limit.
-  ``compat="reference"`` (setting ``truncated_km``) hands OR-Tools the costs the released adapter did:
-  kilometres, truncated to integers by OR-Tools' integer callback (0 to 6 on the large map), so every
-  arc under a kilometre is free and the search sees only whole kilometres. The default keeps integer
-  metres. MEASURED_TRUNCATION
 * ``ortools-minmax``: adds a distance dimension whose capacity is each robot's ``max_distance`` (less
   0.5 m per leg, so the real route keeps it too). The objective is the total distance, plus 1000 per
   metre of the longest route (the global span), plus 100 per metre by which each route ends above the
@@ -50,8 +46,6 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from baselines.tasks.balanced_insertion import balanced_insertion
 from baselines.tasks.limits import Deadline
-from mrtpp.auction import check_compat
-from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution, lower_bound_m
 
 
@@ -72,7 +66,6 @@ class ORToolsSettings:
     neighbors_ratio : local-search operators look only at this share of each node's nearest
         neighbours (``ls_operator_neighbors_ratio``; 1 = all), at least ``min_neighbors`` of them.
     budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
-    truncated_km : arc costs in whole kilometres, truncated (the released adapter's); paper profile only.
     """
 
     first_solution: str = "PARALLEL_CHEAPEST_INSERTION"
@@ -84,7 +77,6 @@ class ORToolsSettings:
     min_neighbors: int = 1
     excess_cost_coefficient: int = 0
     budget_s: float | None = None
-    truncated_km: bool = False
 
 
 PAPER = ORToolsSettings()
@@ -101,17 +93,13 @@ the routes back (under 2 ms)."""
 _STATUS = {v.number: v.name for v in routing_enums_pb2.RoutingSearchStatus.DESCRIPTOR.enum_types[0].values}
 
 
-def _node_matrix(problem: Problem, truncated_km: bool = False) -> np.ndarray:
-    """Integer arc costs over tasks ``0..T-1`` then depots ``T..T+R-1`` (depot to depot: 0).
-
-    Rounded metres, or with ``truncated_km`` whole kilometres rounded down (the released adapter's).
-    """
+def _node_matrix(problem: Problem) -> np.ndarray:
+    """Integer-metre arc costs over tasks ``0..T-1`` then depots ``T..T+R-1`` (depot to depot: 0)."""
     T, R = problem.n_tasks, problem.n_robots
-    integer = (lambda m: np.floor(m / 1000.0)) if truncated_km else np.rint
     cost = np.zeros((T + R, T + R), dtype=np.int64)
-    cost[:T, :T] = integer(problem.C_t)
-    cost[T:, :T] = integer(problem.C_rt)
-    cost[:T, T:] = integer(problem.C_tr)
+    cost[:T, :T] = np.rint(problem.C_t)
+    cost[T:, :T] = np.rint(problem.C_rt)
+    cost[:T, T:] = np.rint(problem.C_tr)
     np.fill_diagonal(cost, 0)
     return cost
 
@@ -142,13 +130,8 @@ class ORToolsSolver:
     name = "ortools"
     profile = PAPER
 
-    def __init__(self, compat: str = "default", **settings) -> None:
-        """``compat="reference"``: the released adapter's truncated kilometre costs (the paper profile only)."""
-        if check_compat(self.name, compat) == "reference":
-            settings = {**settings, "truncated_km": True}
+    def __init__(self, **settings) -> None:
         self.settings = replace(self.profile, **settings)
-        if self.settings.truncated_km and self.settings.minmax:
-            raise InputError(f"{self.name}: truncated kilometre costs (compat 'reference') are the paper profile's only")
         self.params = asdict(self.settings)
 
     def warm_up(self) -> None:
@@ -172,7 +155,7 @@ class ORToolsSolver:
         depots = [T + i for i in range(R)]
         manager = pywrapcp.RoutingIndexManager(T + R, R, depots, depots)
         routing = pywrapcp.RoutingModel(manager)
-        cost = _node_matrix(problem, s.truncated_km)
+        cost = _node_matrix(problem)
         arc = routing.RegisterTransitMatrix(cost.tolist())
         routing.SetArcCostEvaluatorOfAllVehicles(arc)
         demand = routing.RegisterUnaryTransitVector([1] * T + [0] * R)
