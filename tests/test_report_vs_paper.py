@@ -225,3 +225,12 @@ def test_paths_report_writes_the_paper_comparison(tmp_path, fig3):
     text = (tmp_path / "paths-vs-paper.md").read_text()
     assert "| large | neural-astar | 1500 | 1500 | 1.00 | 3499.99 | 3499.99 | 1.00 | 1000 of 1000 |" in text
     assert text.count("**holds**") == 7
+
+
+def test_ranking_uses_the_ranked_solvers_of_the_run(paper):
+    base = as_our_table(paper).query("solver in ('auction', 'milp-lkh3', 'cbba')")
+    ranking = table1_claims(base, paper)[8]
+    assert ranking.holds is True and "`auction` 1.00, `milp-lkh3` 2.00, `cbba` 3.00" in ranking.evidence
+    better_cbba = base.copy()
+    better_cbba.loc[better_cbba["solver"] == "cbba", "dist_km_mean"] = 12.9
+    assert table1_claims(better_cbba, paper)[8].holds is False

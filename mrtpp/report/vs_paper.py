@@ -395,11 +395,11 @@ RANKING = (PROPOSED, "milp-lkh3", "lkh3", "ortools", "cbba")
 OR-Tools and CBBA "in most cases"."""
 
 
-def _mean_ranks(table: pd.DataFrame) -> pd.Series:
-    """Mean rank (1 = least largest route, ties shared) of each :data:`RANKING` solver over the instances
-    that have all of them, in rank order; empty when no instance has them all."""
-    part = table[table["solver"].isin(RANKING)]
-    complete = part.groupby(["group", "instance"])["solver"].transform("nunique") == len(RANKING)
+def _mean_ranks(table: pd.DataFrame, solvers: list[str]) -> pd.Series:
+    """Mean rank (1 = least largest route, ties shared) of each of ``solvers`` over the instances that
+    have all of them, in rank order; empty when no instance has them all."""
+    part = table[table["solver"].isin(solvers)]
+    complete = part.groupby(["group", "instance"])["solver"].transform("nunique") == len(solvers)
     part = part[complete]
     ranks = part.groupby(["group", "instance"])["dist_km_mean"].rank(method="average")
     return ranks.groupby(part["solver"]).mean().sort_values(kind="stable")
@@ -408,16 +408,18 @@ def _mean_ranks(table: pd.DataFrame) -> pd.Series:
 def _claim_ranking(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
     statement = ("By largest route the proposed method comes first, then Gurobi+LKH3, LKH3, OR-Tools and "
                  "CBBA, \"in most cases\" (Section V-B): read as the order of their mean ranks over the "
-                 "instances.")
-    ours = _mean_ranks(table)
+                 "instances, for those of them in this run.")
+    solvers = [name for name in RANKING if name in set(table["solver"])]
+    ours = _mean_ranks(table, solvers) if PROPOSED in solvers and len(solvers) >= MIN_SERIES else pd.Series()
     if ours.empty:
-        return Claim(statement, None, "needs " + ", ".join(f"`{name}`" for name in RANKING) + " on one instance.")
-    theirs = _mean_ranks(paper[paper["instance"].isin(table["instance"])])
+        return Claim(statement, None, f"needs `{PROPOSED}` and {MIN_SERIES - 1} of "
+                     + ", ".join(f"`{name}`" for name in RANKING[1:]) + " on one instance.")
+    theirs = _mean_ranks(paper[paper["instance"].isin(table["instance"])], solvers)
 
     def listed(ranks: pd.Series) -> str:
         return ", ".join(f"`{name}` {rank:.2f}" for name, rank in ranks.items())
 
-    return Claim(statement, tuple(ours.index) == RANKING,
+    return Claim(statement, list(ours.index) == solvers,
                  f"Mean ranks: {listed(ours)} (paper, same instances: {listed(theirs)}).")
 
 
