@@ -63,3 +63,23 @@ def test_blocks_cover_every_source_once_and_stay_small():
 def test_pair_count_without_listing_pairs():
     for robots, tasks, returns in ((3, 4, True), (5, 9, False), (1, 1, True)):
         assert n_ordered_pairs(robots, tasks, returns) == len(ordered_pairs(robots, tasks, returns)[0])
+
+
+def test_bench_jobs_built_on_the_cluster_equal_local_ones(cluster):
+    from dataclasses import replace
+
+    from mrtpp.bench.config import Group, SolverEntry, load_config
+    from mrtpp.bench.executors import DaskExecutor, LocalExecutor
+    from mrtpp.bench.runner import pending_jobs
+
+    config = replace(load_config("bench"), groups=(Group("", ("T20R3",)),), trials=1,
+                     solvers=(SolverEntry("auction", "auction"),))
+    executor = DaskExecutor(cluster.scheduler_address)
+    try:
+        assert executor.scheduler == cluster.scheduler_address and LocalExecutor(1).scheduler is None
+        [remote] = pending_jobs(config, set(), cache_dir=None, workers=1, scheduler=executor.scheduler)
+    finally:
+        executor.close()
+    [local] = pending_jobs(config, set(), cache_dir=None, workers=1)
+    assert remote.problem_hash == local.problem_hash
+    assert np.array_equal(remote.problem.C_t, local.problem.C_t)

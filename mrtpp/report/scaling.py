@@ -121,8 +121,10 @@ def builder_times(records: list[dict]) -> pd.DataFrame:
     """Matrix build time, wall time and peak memory per size and planner."""
     rows = [{"instance": r["instance"], "tasks": r["tasks"], "robots": r["robots"], "planner": r["planner"],
              "n_pairs": r["n_pairs"], "build_time_s": r["build_time_s"], "wall_s": r["wall_s"],
+             "pairs_per_s": r["n_pairs"] / r["build_time_s"],
+             "matrices_mb": 8 * (r["tasks"] ** 2 + 2 * r["robots"] * r["tasks"]) / 2**20,
              "baseline_rss_mb": r["baseline_rss_mb"], "peak_rss_mb": r["peak_rss_mb"],
-             "traced_peak_mb": r["traced_peak_mb"], "cached": r["cached"]}
+             "traced_peak_mb": r["traced_peak_mb"]}
             for r in records if r.get("kind") == "matrix"]
     return pd.DataFrame(rows).sort_values(["tasks", "planner"]).reset_index(drop=True)
 
@@ -179,8 +181,11 @@ def largest_handled(table: pd.DataFrame) -> dict[str, str]:
 
 
 def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_solves: list[dict],
-                  provenance: dict, command: str) -> list:
-    """``scaling.csv/.md/.png`` and ``matrices-ovs-vs-exact.csv/.md`` in ``results_dir``."""
+                  provenance: dict, command: str, notes: tuple[str, ...] = ()) -> list:
+    """``scaling.csv/.md/.png`` and ``matrices-ovs-vs-exact.csv/.md`` in ``results_dir``.
+
+    ``notes``: paragraphs placed under the provenance of both markdown files (how the run went).
+    """
     from pathlib import Path
 
     results_dir = Path(results_dir)
@@ -208,7 +213,7 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
                              "largest_ok": handled.get(solver, "")} for solver in table["solver"].unique()])
     shown = table.drop(columns=SIZE_COLUMNS)
     text = "\n\n".join([
-        "# Scaling study: T100R10 to T5000R500 on the large map (OVS matrices)", origin,
+        "# Scaling study: T100R10 to T5000R500 on the large map", origin, *notes,
         "## Solves\n\n" + markdown(shown, {"time_s_mean": 4, "dist_km_mean": 2, "lb_km": 2, "gap_pct_mean": 2,
                                                 "best_known_km": 2, "gap_best_known_pct_mean": 2,
                                                 "solve_peak_rss_mb": 0}),
@@ -216,18 +221,21 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
         "largest route of this study for the draw). A solver whose run is not ok is not run at larger sizes "
         "(`skipped`). Solve peak: resident memory of the solver's process (it inherits the problem).",
         "## Growth of the solve time (least-squares slope over the ok sizes)\n\n" + markdown(summary, {"growth_exponent": 2}),
-        "## Matrix builds\n\n" + markdown(builds, {"build_time_s": 2, "wall_s": 2, "baseline_rss_mb": 0,
-                                                       "peak_rss_mb": 0, "traced_peak_mb": 0}),
-        "Build time: the pairs alone (planner construction excluded); wall: with it. Peak: `ru_maxrss` of a fresh "
-        "process doing only this build (baseline: the same process before it); traced: the peak of what Python "
-        "and NumPy allocated (numba's own buffers are not traced). `cached`: built earlier, time from then.",
+        "## Matrix builds\n\n" + markdown(builds, {"build_time_s": 2, "wall_s": 2, "pairs_per_s": 0,
+                                                       "matrices_mb": 1, "baseline_rss_mb": 0, "peak_rss_mb": 0,
+                                                       "traced_peak_mb": 0}),
+        "Build time: the pairs alone (planner construction excluded, loading numba's compiled kernels included: "
+        "seconds, most of it at the small sizes); wall: with the construction. matrices: the three float64 "
+        "matrices, `8 (T^2 + 2 R T)` bytes, which is also the size of the cache file. Peak: `ru_maxrss` of a "
+        "fresh process doing only this build (baseline: the same process before it); traced: the peak of what "
+        "Python and NumPy allocated (numba's own buffers are not traced).",
         "Lower bound and problem set-up per size (s): " + ", ".join(
             f"{r['instance']} {r['problem_time_s']:.1f}" for r in records if r.get("kind") == "problem"),
         "![scaling](scaling.png)",
     ])
     (results_dir / "scaling.md").write_text(text + "\n")
     compare_text = "\n\n".join([
-        "# OVS or exact matrices: what OVS's longer paths cost the task plan", origin,
+        "# OVS or exact matrices: what OVS's longer paths cost the task plan", origin, *notes,
         "Each solver planned on the OVS matrices and on the exact (visibility-graph) matrices of the same draw; "
         "both plans are evaluated on the exact lengths, the distance the robots really drive. Difference: how "
         "much longer the largest route of the OVS-planned solution is.",
