@@ -227,8 +227,8 @@ def _one_size_solve(records: Records, config: BenchConfig, job: Job, config_hash
                     exact: Problem, note: Note) -> None:
     """The OVS solve of ``job`` and, for a :data:`COMPARE_SOLVERS` entry, its exact-matrix solve."""
     label = job.entry.label
-    runs = [("ovs", job)]
-    if job.entry.name in COMPARE_SOLVERS:
+    runs = [(config.planner, job)]
+    if job.entry.name in COMPARE_SOLVERS and config.planner != "exact":
         runs.append(("exact", replace(job, problem=exact)))
     for matrices, run in runs:
         key = {"kind": "solve", "study": "scaling", "instance": job.instance, "solver": label,
@@ -241,7 +241,7 @@ def _one_size_solve(records: Records, config: BenchConfig, job: Job, config_hash
         if found is None:
             note(f"{job.instance}: {label} on {matrices} matrices")
             found = records.add(_solve_record("scaling", matrices, run, config, exact))
-        if matrices == "ovs" and found["status"] not in ("ok",) and label not in stopped:
+        if matrices == config.planner and found["status"] != "ok" and label not in stopped:
             reason = found.get("reason") or f"{found['status']} at {job.instance}"
             stopped[label] = reason
 
