@@ -27,11 +27,13 @@ TASK_SOLVERS: dict[str, str] = {
     "auction-ls": "mrtpp.local_search:AuctionLSSolver",
     "lrca": "baselines.tasks.lrca:LRCASolver",
     "cbba": "baselines.tasks.cbba:CBBASolver",
+    "cbba-warped": "baselines.tasks.cbba:CBBAWarpedSolver",
     "ortools": "baselines.tasks.ortools_routing:ORToolsSolver",
     "ortools-minmax": "baselines.tasks.ortools_routing:ORToolsMinMaxSolver",
     "lkh3": "baselines.tasks.lkh3:LKH3Solver",
     "lkh3-minmax": "baselines.tasks.lkh3:LKH3MinMaxSolver",
     "milp-lkh3": "baselines.tasks.milp_lkh3:MILPLKH3Solver",
+    "milp-lkh3-capacity": "baselines.tasks.milp_lkh3:MILPLKH3CapacitySolver",
     "optimal": "baselines.tasks.optimal:OptimalSolver",
 }
 

@@ -6,6 +6,11 @@ from typing import Protocol
 
 from mrtpp.problem import Problem, Solution
 
+NO_CONVERGENCE = "no convergence"
+"""``info["status"]`` of an iterative solver that stopped unconverged (its state repeated, or it reached its
+share of the time limit): the benchmark scores the run as a timeout, the paper's rule for a run that does
+not finish (:func:`mrtpp.bench.runner.make_row`)."""
+
 
 class TaskSolver(Protocol):
     """A method that assigns and orders tasks for every robot.
@@ -16,6 +21,7 @@ class TaskSolver(Protocol):
     A solver may also offer ``warm_up()`` (compile its kernels), which the runner calls before timing.
     An anytime search sets the class attribute ``anytime = True`` and takes a ``budget_s`` setting: the
     benchmark grid then passes its search budget, always below the failure limit ``time_limit``.
+    A solver that stops without converging says so with ``info["status"] = NO_CONVERGENCE``.
     """
 
     name: str

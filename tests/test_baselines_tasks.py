@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from baselines.tasks import lkh3
-from baselines.tasks.cbba import CBBASolver
+from baselines.tasks.cbba import CBBASolver, CBBAWarpedSolver
 from baselines.tasks.limits import Deadline
 from baselines.tasks.lkh3 import LKH3MinMaxSolver, LKH3Solver
-from baselines.tasks.milp_lkh3 import MILPLKH3Solver, bottleneck_milp, bottleneck_threshold, order_routes
+from baselines.tasks.milp_lkh3 import (MILPLKH3CapacitySolver, MILPLKH3Solver, bottleneck_milp, bottleneck_threshold,
+                                       order_routes)
 from baselines.tasks.ortools_routing import ORToolsMinMaxSolver, ORToolsSolver
 from mrtpp.problem import Problem, Solution, evaluate, load_problem, lower_bound_m, validate
 
@@ -20,8 +21,10 @@ SOLVERS = {
     "lkh3": lambda: LKH3Solver(max_trials=200),
     "lkh3-minmax": lambda: LKH3MinMaxSolver(budget_s=1.5),
     "milp-lkh3": lambda: MILPLKH3Solver(),
-    "milp-lkh3-threshold": lambda: MILPLKH3Solver(formulation="threshold"),
+    "milp-lkh3-capacity": lambda: MILPLKH3CapacitySolver(),
+    "milp-lkh3-milp": lambda: MILPLKH3Solver(formulation="milp", capacity=True),
     "cbba": lambda: CBBASolver(),
+    "cbba-warped": lambda: CBBAWarpedSolver(),
 }
 MINMAX = ("ortools-minmax", "lkh3-minmax")
 
@@ -41,13 +44,18 @@ def structural(violations: list[str]) -> list[str]:
     return [v for v in violations if "over max_distance" not in v]
 
 
+def modelled(name: str, violations: list[str]) -> list[str]:
+    """Violations of the limits the solver models (the ``milp-lkh3`` paper profile has no capacity row)."""
+    return [v for v in violations if not (name == "milp-lkh3" and "more than max_tasks" in v)]
+
+
 @pytest.mark.parametrize("name", sorted(SOLVERS))
 @pytest.mark.parametrize("seed", [1, 2])
 def test_every_solver_returns_a_valid_solution_on_small_problems(name, seed):
     problem = euclidean_problem(seed, max_tasks=6, max_distance=None)
     solution = SOLVERS[name]().solve(problem, time_limit=30.0, seed=seed)
     assert isinstance(solution, Solution)
-    assert validate(problem, solution) == []
+    assert modelled(name, validate(problem, solution)) == []
 
 
 @pytest.mark.parametrize("name", sorted(SOLVERS))
@@ -63,7 +71,7 @@ def test_every_solver_is_valid_on_t30r5(name, shared_dir):
     problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
     solution = SOLVERS[name]().solve(problem, time_limit=60.0, seed=0)
     evaluation = evaluate(problem, solution)
-    assert structural(evaluation.violations) == []
+    assert modelled(name, structural(evaluation.violations)) == []
     assert evaluation.max_distance_m >= lower_bound_m(problem)
     if name in MINMAX:
         assert evaluation.feasible
@@ -79,7 +87,7 @@ def test_minmax_profiles_beat_the_total_distance_profiles_on_t30r5(shared_dir):
 
 def test_per_robot_limits_are_kept_by_every_solver_that_models_them():
     problem = euclidean_problem(3, n_robots=3, n_tasks=10, max_tasks=[2, 4, 6], max_distance=None)
-    for name in ("ortools", "ortools-minmax", "lkh3", "lkh3-minmax", "milp-lkh3", "cbba"):
+    for name in ("ortools", "ortools-minmax", "lkh3", "lkh3-minmax", "milp-lkh3-capacity", "milp-lkh3-milp", "cbba"):
         solution = SOLVERS[name]().solve(problem, time_limit=30.0, seed=0)
         assert validate(problem, solution) == [], name
 
@@ -219,7 +227,7 @@ def test_milp_capacity_row_changes_the_optimum_when_it_binds():
 
 
 def test_milp_lkh3_records_backend_and_gap():
-    solution = MILPLKH3Solver().solve(euclidean_problem(9), time_limit=30.0, seed=0)
+    solution = MILPLKH3Solver(formulation="milp").solve(euclidean_problem(9), time_limit=30.0, seed=0)
     assert solution.info["milp_backend"].startswith(("HiGHS", "gurobipy"))
     assert solution.info["mip_gap"] == pytest.approx(0.0, abs=1e-9)
     assert solution.info["status"] == "optimal"
@@ -298,14 +306,14 @@ def test_cbba_unwarped_bids_cycle_on_non_metric_costs_and_warped_bids_converge()
     problem = non_metric_problem(111, n_robots=2, n_tasks=8, max_tasks=4)
     C_t = problem.C_t
     assert (C_t[:, :, None] + C_t[None, :, :] < C_t[:, None, :]).any()  # a detour through a task is shorter
-    unwarped = [CBBASolver(bid_warping=False, max_rounds=rounds).solve(problem, time_limit=60.0, seed=0)
+    unwarped = [CBBASolver(stop_on_repeat=False, max_rounds=rounds).solve(problem, time_limit=60.0, seed=0)
                 for rounds in range(1, 17)]
     routes = [solution.routes for solution in unwarped]
     # from round 3 on the paths repeat every 4 rounds, without ever settling
     assert all(routes[r] == routes[r + 4] for r in range(2, 12))
     assert all(routes[r] != routes[r + 1] for r in range(2, 15))
-    assert not CBBASolver(bid_warping=False, max_rounds=500).solve(problem, time_limit=60.0, seed=0).info["converged"]
-    warped = CBBASolver().solve(problem, time_limit=60.0, seed=0)
+    assert not CBBASolver(stop_on_repeat=False, max_rounds=500).solve(problem, time_limit=60.0, seed=0).info["converged"]
+    warped = CBBAWarpedSolver().solve(problem, time_limit=60.0, seed=0)
     assert warped.info["converged"] and warped.info["warped_bids"] > 0
     assert warped.info["unassigned_tasks"] == [] and warped.info["contested_tasks"] == []
     assert validate(problem, warped) == []
@@ -315,10 +323,10 @@ def test_cbba_converges_to_a_full_assignment_on_random_non_metric_costs():
     unwarped_cycles = 0
     for seed in range(40):
         problem = non_metric_problem(seed, n_robots=3, n_tasks=10, max_tasks=4)
-        solution = CBBASolver().solve(problem, time_limit=60.0, seed=0)
+        solution = CBBAWarpedSolver().solve(problem, time_limit=60.0, seed=0)
         assert solution.info["converged"], seed
         assert validate(problem, solution) == [], seed
-        unwarped = CBBASolver(bid_warping=False, max_rounds=200).solve(problem, time_limit=60.0, seed=0)
+        unwarped = CBBASolver(max_rounds=200).solve(problem, time_limit=60.0, seed=0)
         unwarped_cycles += not unwarped.info["converged"]
     assert unwarped_cycles > 0  # the sample holds instances the unwarped rule never settles
 
@@ -335,8 +343,8 @@ def test_cbba_converges_to_a_full_assignment_on_the_fixtures(fixture, shared_dir
 
 def test_cbba_warping_leaves_the_routes_of_exact_shortest_paths_alone(shared_dir):
     problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
-    warped = CBBASolver().solve(problem, time_limit=60.0, seed=0)
-    unwarped = CBBASolver(bid_warping=False).solve(problem, time_limit=60.0, seed=0)
+    warped = CBBAWarpedSolver().solve(problem, time_limit=60.0, seed=0)
+    unwarped = CBBASolver().solve(problem, time_limit=60.0, seed=0)
     assert warped.info["warped_bids"] == 0
     assert warped.routes == unwarped.routes
 
@@ -358,14 +366,14 @@ def test_cbba_reports_a_task_no_robot_can_bid_on_and_leaves_it_out():
 def test_milp_runs_on_gurobi_when_its_licence_admits_the_model_and_falls_back_otherwise():
     pytest.importorskip("gurobipy")
     small = euclidean_problem(4, n_robots=3, n_tasks=8, max_tasks=4, max_distance=None)
-    on_gurobi = MILPLKH3Solver().solve(small, time_limit=60.0, seed=0)
-    on_highs = MILPLKH3Solver(backend="highs").solve(small, time_limit=60.0, seed=0)
+    on_gurobi = MILPLKH3CapacitySolver(formulation="milp").solve(small, time_limit=60.0, seed=0)
+    on_highs = MILPLKH3CapacitySolver(formulation="milp", backend="highs").solve(small, time_limit=60.0, seed=0)
     assert on_gurobi.info["milp_backend"].startswith("gurobipy") and on_gurobi.info["gurobi_skipped"] is None
     assert on_gurobi.info["mip_gap"] == pytest.approx(0.0, abs=1e-9)
     assert bottleneck_of(small, robot_of(small, on_gurobi)) == pytest.approx(
         bottleneck_of(small, robot_of(small, on_highs)))
     large = euclidean_problem(5, n_robots=20, n_tasks=120, max_tasks=15, max_distance=None)  # 2400 binaries
-    fallback = MILPLKH3Solver().solve(large, time_limit=60.0, seed=0)
+    fallback = MILPLKH3CapacitySolver(formulation="milp").solve(large, time_limit=60.0, seed=0)
     assert fallback.info["milp_backend"].startswith("HiGHS")
     assert fallback.info["gurobi_skipped"].startswith("gurobipy refused")
 

@@ -17,8 +17,27 @@ connected network):
    bundle drops that task and every task it added after it; its own winning bids on those later tasks
    are reset (they were conditioned on the lost one).
 
-The rounds stop when one changes nothing (converged: every robot agrees on every winner), or at the
-usable share of the time limit, or after ``max_rounds``. Routes are the paths.
+The rounds stop when one changes nothing (converged: every robot agrees on every winner), when the
+state repeats (below), at the usable share of the time limit, or after ``max_rounds``. Routes are the
+paths.
+
+**Profiles.** ``cbba`` (paper profile) bids unwarped, as the released code (reference-behaviour
+section 5); ``cbba-warped`` bids with the warping below and always converges. Both keep the over-limit
+rule (last paragraph).
+
+**A repeated state ends the run** (``stop_on_repeat``, on in both profiles). A round maps the bundles,
+paths, winners and winning bids to the next ones; the time stamps add nothing, as after every round of
+the fully connected network each equals the round number, so their comparisons come out the same in
+every round. Once that state equals the state after an earlier round the rounds cycle forever and never
+converge. Brent's cycle detection finds this exactly, keeping one earlier state: the run stops with
+``info["stopped_by"] = "repeat"``, the period ``cycle_rounds`` and the round ``repeat_round``; that, or
+the time limit reached unconverged, sets ``info["status"] = "no convergence"``, which the benchmark
+scores as the paper scored CBBA's timeouts (the limit and the penalty distance). Measured on the 17
+Table I trial-0 draws (OVS matrices; unwarped, over-limit rule on; process CPU time on this 2-core
+machine under a load of 10 to 13): 6 repeat (T200R50, T200R90, T300R50, T450R50: period 4, seen in
+round 67; T250R50: period 4, round 131; T200R70: period 8, round 135) after 1.7 to 6.9 s; the other 11
+converge in 19 to 193 rounds (0.36 to 10.6 s), 12.17 to 12.81 km. No run needs the limit. The paper's CBBA ran 600 s on nearly every instance: a rule that cycles is
+stopped here in seconds instead of being timed to 600 s, and one that converges is not a timeout at all.
 
 **Bid warping.** Choi et al. prove convergence for scores with diminishing marginal gains: adding tasks
 to a bundle never raises the gain of another. Insertion gains keep that only while the costs obey the
@@ -34,7 +53,8 @@ convergence proof needs, whatever the costs. A robot outbid then drops only bids
 that beat it, so the winning bids, sorted highest first, rise lexicographically with every change and
 cannot come back: the rounds end. The robot still picks by true gain; the cap changes only the bid it
 posts and which tasks that bid wins. ``bid_warping=False`` runs the unwarped rule of Choi et al. On the
-exact-distance fixtures the cap changes a handful of additions and none of the routes.
+exact-distance fixtures the cap changes a handful of additions and none of the routes. On the Table I
+trial-0 draws ``cbba-warped`` converges in 15 to 35 rounds, 12.18 to 13.04 km.
 
 After convergence, with ``sum(max_tasks) >= T`` (which :class:`~mrtpp.problem.Problem` requires),
 every task has a winner: a robot with a free slot outbids any task without one, as every bid is
@@ -66,6 +86,7 @@ from numba import njit
 from baselines.tasks.limits import Deadline
 from mrtpp.auction import OVER_LIMIT_FACTOR
 from mrtpp.problem import Problem, Solution
+from mrtpp.solver import NO_CONVERGENCE
 
 NONE = -1  # no winner
 
@@ -83,11 +104,18 @@ class CBBASettings:
     over_limit_discount : the auction's over-limit rule (Algorithm 2): a gain whose insertion takes the
         route, back to the robot's depot, past ``max_distance`` is multiplied by 0.1. ``False`` applies no
         distance limit, as the released CBBA code.
+    stop_on_repeat : stop as soon as the state after a round (bundles, paths, winners, winning bids) equals
+        the state after an earlier round: the rounds then cycle forever. ``False`` runs on to the limit.
     """
 
-    bid_warping: bool = True
+    bid_warping: bool = False
     max_rounds: int | None = None
     over_limit_discount: bool = True
+    stop_on_repeat: bool = True
+
+
+PAPER = CBBASettings()
+WARPED = CBBASettings(bid_warping=True)
 
 
 @njit(cache=True)
@@ -336,14 +364,28 @@ class _State:
                    np.zeros(R, np.int64), np.zeros((R, T)), np.full((R, T), NONE, np.int64),
                    np.zeros((R, R), np.int64), np.zeros((R, T), np.bool_))
 
+    def snapshot(self) -> tuple[np.ndarray, ...]:
+        """Everything the next round depends on: bundles, paths, winners and winning bids.
+
+        The time stamps are left out: after every round of a fully connected network each of them equals
+        the round number, so every comparison between them comes out the same in every round.
+        """
+        filled = np.arange(self.bundle.shape[1]) < self.n_bundle[:, None]
+        return (np.where(filled, self.bundle, NONE), np.where(filled, self.path, NONE), self.z.copy(), self.y.copy())
+
+
+def _same(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> bool:
+    return all(np.array_equal(x, y) for x, y in zip(a, b))
+
 
 class CBBASolver:
-    """``cbba``: consensus-based bundle algorithm, full connectivity, until convergence or the limit."""
+    """``cbba`` (paper profile): unwarped bids, full connectivity, until convergence, a repeat or the limit."""
 
     name = "cbba"
+    profile = PAPER
 
     def __init__(self, **settings) -> None:
-        self.settings = replace(CBBASettings(), **settings)
+        self.settings = replace(self.profile, **settings)
         self.params = asdict(self.settings)
 
     def warm_up(self) -> None:
@@ -354,7 +396,7 @@ class CBBASolver:
         self.solve(problem, time_limit=60.0, seed=0)
 
     def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
-        """Run CBBA rounds until convergence, ``max_rounds`` or the usable share of ``time_limit``.
+        """Run CBBA rounds until convergence, a repeated state, ``max_rounds`` or the usable share of ``time_limit``.
 
         Parameters
         ----------
@@ -366,8 +408,10 @@ class CBBASolver:
         -------
         Solution
             The paths, with ``info``: the settings, ``rounds``, ``converged``, ``stopped_by``
-            (``"converged"``, ``"time limit"`` or ``"max_rounds"``), ``warped_bids``,
-            ``unassigned_tasks`` and ``contested_tasks`` (task ids in no path / in several).
+            (``"converged"``, ``"repeat"``, ``"time limit"`` or ``"max_rounds"``), ``warped_bids``,
+            ``unassigned_tasks`` and ``contested_tasks`` (task ids in no path / in several); after a
+            repeat, ``cycle_rounds`` (the period) and ``repeat_round`` (the round it was seen in);
+            ``status`` is :data:`mrtpp.solver.NO_CONVERGENCE` after a repeat or the time limit, else ``"ok"``.
         """
         deadline = Deadline.begin(time_limit)
         state = _State.empty(problem)
@@ -377,6 +421,8 @@ class CBBASolver:
         over_limit = OVER_LIMIT_FACTOR if self.settings.over_limit_discount else 1.0
         rounds = 0
         stopped_by = "converged"
+        saved, saved_round, window = state.snapshot(), 0, 1  # Brent's cycle detection: exact, O(1) states kept
+        cycle = {}
         while True:
             rounds += 1
             changed = cbba_round(rounds, state.capacity, state.bundle, state.n_bundle, state.path, state.n_path,
@@ -384,6 +430,14 @@ class CBBASolver:
                                  rate, self.settings.bid_warping, limit_m, over_limit, warped)
             if not changed:
                 break
+            if self.settings.stop_on_repeat:
+                current = state.snapshot()
+                if _same(current, saved):
+                    stopped_by = "repeat"
+                    cycle = {"cycle_rounds": rounds - saved_round, "repeat_round": rounds}
+                    break
+                if rounds - saved_round == window:
+                    saved, saved_round, window = current, rounds, 2 * window
             if deadline.expired():
                 stopped_by = deadline.reason
                 break
@@ -392,7 +446,16 @@ class CBBASolver:
                 break
         routes = [state.path[i, : state.n_path[i]].tolist() for i in range(problem.n_robots)]
         visits = state.held.sum(axis=0)
+        status = NO_CONVERGENCE if stopped_by in ("repeat", "time limit") else "ok"
         info = {**self.params, "rounds": rounds, "converged": stopped_by == "converged", "stopped_by": stopped_by,
-                "warped_bids": int(warped[0]), "unassigned_tasks": np.flatnonzero(visits == 0).tolist(),
+                "status": status, **cycle, "warped_bids": int(warped[0]),
+                "unassigned_tasks": np.flatnonzero(visits == 0).tolist(),
                 "contested_tasks": np.flatnonzero(visits > 1).tolist(), "seed": seed}
         return Solution(routes, info)
+
+
+class CBBAWarpedSolver(CBBASolver):
+    """``cbba-warped``: the same rounds with bid warping (Johnson et al., 2010), which always converge."""
+
+    name = "cbba-warped"
+    profile = WARPED

@@ -1,20 +1,69 @@
 """MILP + LKH-3 baseline of Table I (Section V): a bottleneck assignment, then one TSP per robot.
 
 Stage 1 assigns every task to a robot so that the longest depot-to-task leg is as short as possible
-(reference-behaviour section 5), here with a capacity row per robot (the released code had none):
+(reference-behaviour section 5):
 
     minimise z  subject to  sum_i x[i, j] = 1           for every task j
                             sum_i C_rt[i, j] x[i, j] <= z for every task j
-                            sum_j x[i, j] <= max_tasks[i] for every robot i,   x binary.
+                            sum_j x[i, j] <= max_tasks[i] for every robot i   (capacity profile only)
+                            x binary.
 
 The per-task bottleneck row is the sum over robots of the released ``C_rt[i, j] x[i, j] <= z`` rows;
 with one robot per task it says the same, in ``T`` rows instead of ``R T`` and with a tighter LP.
-Backends: ``gurobi`` (gurobipy, optional extra; its size-limited licence refuses models above 2000
-variables or constraints), ``highs`` (HiGHS through ``scipy.optimize.milp``), ``auto`` (gurobipy when it
-imports and its licence admits the model, else HiGHS). The ``threshold`` formulation finds the same
-optimum ``z`` exactly without a MILP: the smallest distinct ``C_rt`` value at which a capacity-respecting
-assignment using only legs within it exists (bisection over the sorted values, each step one bipartite
-matching of tasks to robot slots); among those assignments it takes the one of least total ``C_rt``.
+
+**Profiles.** ``milp-lkh3`` (paper profile) is the released model: no capacity row. Its objective has
+many optimal assignments (only the one longest leg counts), and the routes depend entirely on which one
+is taken, so the profile takes a documented one: the least total depot distance among the optimal
+assignments, which without a capacity row is every task to its nearest depot (:func:`nearest_depot`).
+``milp-lkh3-capacity`` adds the capacity row and takes the least total depot distance among *its*
+optimal assignments (the exact ``threshold`` search below). ``formulation="milp"`` solves the model
+instead and keeps whatever vertex the backend returns.
+
+Why nearest depot. Candidates on the Table I trial-0 draws (OVS matrices, largest route in km after
+stage 2; the paper's column is the mean of its 10 draws, T200R50 averaged over its two rows; measured
+with this module's stage 2):
+
+    instance  paper  HiGHS vertex  nearest  least max load  random  capacity+least  capacity+HiGHS
+    T200R20   13.43     17.40       15.68       13.71        18.99      13.54          18.31
+    T200R30   13.48     15.02       14.12       13.41        18.00      12.89          17.63
+    T200R40   13.63     15.44       13.53       12.53        16.80      12.89          18.45
+    T200R50   13.56     15.28       14.63       13.95        16.98      13.59          17.22
+    T200R60   13.47     15.37       12.94       12.52        15.95      12.79          17.46
+    T200R70   13.14     15.09       13.60       12.15        15.31      12.92          16.32
+    T200R80   13.08     16.00       13.30       12.53        17.61      12.51          17.69
+    T200R90   13.01     16.19       13.56       12.27        15.18      12.92          17.91
+    T200R100  12.96     13.21       13.37       12.27        16.74      13.09          19.53
+    T100R50   12.77     12.46       13.02       12.20        14.69      12.68          16.81
+    T150R50   13.06     16.75       14.85       12.37        16.52      12.97          17.55
+    T250R50   13.95     13.85       14.39       12.88        17.29      12.81          17.16
+    T300R50   14.63     17.87       15.43       12.66        18.79      13.11          17.72
+    T350R50   14.69     13.89       17.08       13.22        18.26      13.43          18.64
+    T400R50   15.02     18.06       14.68       13.44        19.58      13.14          17.89
+    T450R50   15.70     17.74       16.00       13.76        18.97      13.60          17.79
+    T500R50   15.72     16.49       17.20       12.81        22.12      12.98            -
+    mean |diff|         2.03        0.78        0.94         3.50       0.70           4.03
+    km per 100 tasks    0.61        0.45        0.25         0.97       0.11           0.25
+      (T150R50..T500R50; paper 0.83)
+
+("HiGHS vertex": the uncapacitated model on HiGHS; "least max load": among the uncapacitated optima the
+fewest tasks on the busiest robot, then the least total; "random": a seeded uniform optimum;
+"capacity+HiGHS" was this profile before, 17.22 km at T200R50 against the paper's 13.56.) Every robot
+nearest in id order instead (lowest id within ``z``) gives 37 to 78 km. Nearest depot is closest to the
+paper's column among the uncapacitated choices and keeps half the paper's rise with the number of tasks,
+which a capacity row removes (the capacitated profiles stay flat at 12.5 to 13.6 km). It is also what
+Gurobi returns: gurobipy 14 on the released ``R T``-row model returned exactly the nearest-depot
+assignment for 11 of 12 sub-problems of these draws small enough for its size-limited licence (3 to 15
+robots, 100 to 250 tasks; 57% of the tasks in the twelfth). The released ``R T``-row model on HiGHS
+reached its 120 s limit at T200R50 (18.30 km). The paper profile therefore does not time a MILP: its
+stage 1 is ``O(R T)``, where the paper's Gurobi took part of its 0.2 to 1.0 s.
+
+Backends (``formulation="milp"``): ``gurobi`` (gurobipy, optional extra; its size-limited licence refuses
+models above 2000 variables or constraints), ``highs`` (HiGHS through ``scipy.optimize.milp``), ``auto``
+(gurobipy when it imports and its licence admits the model, else HiGHS). The ``threshold`` formulation
+finds the same optimum ``z`` exactly without a MILP: the smallest distinct ``C_rt`` value at which an
+assignment using only legs within it exists (with the capacity row: bisection over the sorted values,
+each step one bipartite matching of tasks to robot slots); among those assignments it takes the one of
+least total ``C_rt``.
 
 Stage 2 orders each robot's tasks with LKH-3: an ATSP over its depot and tasks in integer metres
 (``RUNS = 1``), all robots in one child process. Routes of at most two tasks are ordered exactly by
@@ -49,16 +98,24 @@ class MILPLKH3Settings:
 
     Attributes
     ----------
-    formulation : ``"milp"`` (the model above) or ``"threshold"`` (the exact bisection).
-    backend : MILP solver, ``"auto"``, ``"gurobi"`` or ``"highs"``.
+    formulation : ``"threshold"`` (the exact optimum ``z``, then the least total depot distance among the
+        assignments that reach it) or ``"milp"`` (the model above: whichever optimal vertex the backend
+        returns).
+    capacity : add the capacity row ``sum_j x[i, j] <= max_tasks[i]`` (the released model has none).
+    backend : MILP solver, ``"auto"``, ``"gurobi"`` or ``"highs"`` (``formulation="milp"`` only).
     mip_rel_gap : relative MIP gap at which the MILP stops (0: proven optimum).
     tsp_runs : LKH-3 ``RUNS`` of each robot's TSP.
     """
 
-    formulation: str = "milp"
+    formulation: str = "threshold"
+    capacity: bool = False
     backend: str = "auto"
     mip_rel_gap: float = 0.0
     tsp_runs: int = 1
+
+
+PAPER = MILPLKH3Settings()
+CAPACITY = MILPLKH3Settings(capacity=True)
 
 
 @dataclass(frozen=True)
@@ -81,8 +138,8 @@ class _Model:
     upper: np.ndarray
 
 
-def _bottleneck_model(problem: Problem) -> _Model:
-    """The MILP above over ``x[i, j]`` (flattened ``i * T + j``) and ``z`` (last)."""
+def _bottleneck_model(problem: Problem, capacity: bool) -> _Model:
+    """The MILP above over ``x[i, j]`` (flattened ``i * T + j``) and ``z`` (last), capacity rows optional."""
     R, T = problem.n_robots, problem.n_tasks
     n = R * T
     robot = np.repeat(np.arange(R), T)
@@ -90,10 +147,11 @@ def _bottleneck_model(problem: Problem) -> _Model:
     assign = sp.coo_array((np.ones(n), (task, robot * T + task)), shape=(T, n + 1))
     bottleneck = sp.coo_array((np.r_[problem.C_rt.ravel(), -np.ones(T)],
                                (np.r_[task, np.arange(T)], np.r_[robot * T + task, np.full(T, n)])), shape=(T, n + 1))
-    capacity = sp.coo_array((np.ones(n), (robot, robot * T + task)), shape=(R, n + 1))
-    matrix = sp.vstack([assign, bottleneck, capacity]).tocsr()
-    row_lb = np.r_[np.ones(T), np.full(T, -np.inf), np.full(R, -np.inf)]
-    row_ub = np.r_[np.ones(T), np.zeros(T), problem.max_tasks.astype(np.float64)]
+    load = sp.coo_array((np.ones(n), (robot, robot * T + task)), shape=(R, n + 1))
+    rows = R if capacity else 0
+    matrix = sp.vstack([assign, bottleneck, load] if capacity else [assign, bottleneck]).tocsr()
+    row_lb = np.r_[np.ones(T), np.full(T, -np.inf), np.full(rows, -np.inf)]
+    row_ub = np.r_[np.ones(T), np.zeros(T), problem.max_tasks.astype(np.float64)[:rows]]
     cost = np.zeros(n + 1)
     cost[n] = 1.0
     integrality = np.r_[np.ones(n), 0.0]
@@ -144,8 +202,8 @@ def _solve_gurobi(problem: Problem, model: _Model, time_limit_s: float, mip_rel_
 
 
 def bottleneck_milp(problem: Problem, *, backend: str, time_limit_s: float, mip_rel_gap: float = 0.0,
-                    seed: int = 0) -> tuple[Assignment, str | None]:
-    """Solve the stage-1 MILP with the chosen backend.
+                    seed: int = 0, capacity: bool = True) -> tuple[Assignment, str | None]:
+    """Solve the stage-1 MILP with the chosen backend (with or without the capacity row).
 
     Returns the assignment and, for ``auto``, why gurobipy was passed over (``None`` if it ran).
 
@@ -154,7 +212,7 @@ def bottleneck_milp(problem: Problem, *, backend: str, time_limit_s: float, mip_
     ValueError : unknown backend.
     gurobipy.GurobiError : with ``backend="gurobi"``, whatever gurobipy raises (a licence too small, ...).
     """
-    model = _bottleneck_model(problem)
+    model = _bottleneck_model(problem, capacity)
     if backend == "highs":
         return _solve_highs(problem, model, time_limit_s, mip_rel_gap), None
     if backend not in ("auto", "gurobi"):
@@ -169,12 +227,24 @@ def bottleneck_milp(problem: Problem, *, backend: str, time_limit_s: float, mip_
         return _solve_highs(problem, model, time_limit_s, mip_rel_gap), f"gurobipy refused: {error}"
 
 
-def bottleneck_threshold(problem: Problem) -> Assignment:
+def nearest_depot(problem: Problem) -> Assignment:
+    """Every task to the robot whose depot leg ``C_rt`` is shortest (ties: the lower robot id).
+
+    Without a capacity row this is the least-total-distance choice among the bottleneck-optimal
+    assignments: the optimum ``z`` is the largest of the per-task minima, so every nearest leg is within
+    it, and no other assignment has a smaller sum. ``O(R T)``.
+    """
+    return Assignment(np.argmin(problem.C_rt, axis=0).astype(np.int64), "nearest depot (numpy)", "optimal", 0.0)
+
+
+def bottleneck_threshold(problem: Problem, capacity: bool = True) -> Assignment:
     """Exact stage 1 without a MILP: bisection on the sorted ``C_rt`` values with a matching test.
 
     Complexity: ``O(log(R T))`` bipartite matchings on ``T x sum(max_tasks)`` graphs, then one
-    rectangular assignment problem of the same size.
+    rectangular assignment problem of the same size. Without ``capacity``: :func:`nearest_depot`.
     """
+    if not capacity:
+        return nearest_depot(problem)
     R, T = problem.n_robots, problem.n_tasks
     capacity = np.minimum(problem.max_tasks, T)
     slot_robot = np.repeat(np.arange(R), capacity)
@@ -236,12 +306,13 @@ def order_routes(problem: Problem, robot_of_task: np.ndarray, *, seed: int, runs
 
 
 class MILPLKH3Solver:
-    """``milp-lkh3``: bottleneck assignment (MILP or exact threshold search), then LKH-3 per robot."""
+    """``milp-lkh3`` (paper profile): bottleneck assignment without a capacity row, then LKH-3 per robot."""
 
     name = "milp-lkh3"
+    profile = PAPER
 
     def __init__(self, **settings) -> None:
-        self.settings = replace(MILPLKH3Settings(), **settings)
+        self.settings = replace(self.profile, **settings)
         if self.settings.formulation not in ("milp", "threshold"):
             raise ValueError(f"unknown formulation {self.settings.formulation!r} (expected milp or threshold)")
         self.params = asdict(self.settings)
@@ -263,10 +334,10 @@ class MILPLKH3Solver:
         deadline = Deadline.begin(time_limit)
         skipped = None
         if s.formulation == "threshold":
-            assignment = bottleneck_threshold(problem)
+            assignment = bottleneck_threshold(problem, s.capacity)
         else:
             assignment, skipped = bottleneck_milp(problem, backend=s.backend, time_limit_s=deadline.remaining_s(),
-                                                  mip_rel_gap=s.mip_rel_gap, seed=seed)
+                                                  mip_rel_gap=s.mip_rel_gap, seed=seed, capacity=s.capacity)
         assignment_s = deadline.elapsed_s()
         if (assignment.robot_of_task < 0).any():
             routes: list[list[int]] = [[] for _ in range(problem.n_robots)]
@@ -277,3 +348,10 @@ class MILPLKH3Solver:
                 "mip_gap": assignment.mip_gap, "gurobi_skipped": skipped, "assignment_s": assignment_s,
                 "lkh": lkh_runner.lkh_backend(), "seed": seed}
         return Solution(routes, info)
+
+
+class MILPLKH3CapacitySolver(MILPLKH3Solver):
+    """``milp-lkh3-capacity``: the same with a capacity row per robot (every route within ``max_tasks``)."""
+
+    name = "milp-lkh3-capacity"
+    profile = CAPACITY

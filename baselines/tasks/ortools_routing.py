@@ -2,12 +2,30 @@
 
 The problem becomes a multi-depot vehicle routing model: node ``j < T`` is task ``j``, node ``T + i``
 is robot ``i``'s depot, where its vehicle starts and ends (``RoutingIndexManager(N, R, starts, ends)``).
-Arc costs are integer metres from ``C_rt``, ``C_t`` and ``C_tr`` (the released code passed kilometres
-as floats, which OR-Tools truncated to 0..6). A depot's start-to-end arc costs 0, so an empty route is
-free. A unit-demand dimension with each robot's ``max_tasks`` as capacity bounds the route sizes.
+Arc costs are integer metres from ``C_rt``, ``C_t`` and ``C_tr``. A depot's start-to-end arc costs 0, so
+an empty route is free. A unit-demand dimension with each robot's ``max_tasks`` as capacity bounds the
+route sizes.
 
 * ``ortools`` (paper profile, reference-behaviour section 5): minimise the total distance,
   PARALLEL_CHEAPEST_INSERTION, TABU_SEARCH, ``solution_limit = 100``, bounded by the failure limit.
+  ``compat="reference"`` (setting ``truncated_km``) hands OR-Tools the costs the released adapter did:
+  kilometres, truncated to integers by OR-Tools' integer callback (0 to 6 on the large map), so every
+  arc under a kilometre is free and the search sees only whole kilometres. The default keeps integer
+  metres. Measured on Table I trial-0 draws (largest route km / process CPU s, on this 2-core machine
+  under a load of 10 to 13, so wall times were about 10x these; paper: its 10-draw means):
+
+      instance   paper           metres         truncated km
+      T100R50    13.69 /  17.9   15.11 / 1.00   15.98 /  0.27
+      T150R50    14.21 /  37.5   16.00 / 5.05   18.77 / 11.6
+      T200R20    17.16 /  51.8   14.55 / 0.69   19.61 / 27.0
+      T200R50    14.77 /  65.6   18.44 / 1.12   18.45 /  7.35
+      T300R50    15.72 / 116.4   14.91 / 1.35   19.06 / 31.4
+      T500R50    17.66 / 277.8   16.62 / 1.38   18.46 / 26.7
+
+  With the truncated costs the search runs to a local optimum instead of stopping at the solution limit:
+  2 to 40 times longer on five of the six (shorter on T100R50), with routes 0 to 5.1 km longer. That
+  explains part of the paper's long OR-Tools times, not its distances: those are below both columns on
+  T100R50, T150R50 and T200R50 and between them elsewhere.
 * ``ortools-minmax``: adds a distance dimension whose capacity is each robot's ``max_distance`` (less
   0.5 m per leg, so the real route keeps it too). The objective is the total distance, plus 1000 per
   metre of the longest route (the global span), plus 100 per metre by which each route ends above the
@@ -46,6 +64,8 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from baselines.tasks.balanced_insertion import balanced_insertion
 from baselines.tasks.limits import Deadline
+from mrtpp.auction import check_compat
+from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution, lower_bound_m
 
 
@@ -66,6 +86,7 @@ class ORToolsSettings:
     neighbors_ratio : local-search operators look only at this share of each node's nearest
         neighbours (``ls_operator_neighbors_ratio``; 1 = all), at least ``min_neighbors`` of them.
     budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
+    truncated_km : arc costs in whole kilometres, truncated (the released adapter's); paper profile only.
     """
 
     first_solution: str = "PARALLEL_CHEAPEST_INSERTION"
@@ -77,6 +98,7 @@ class ORToolsSettings:
     min_neighbors: int = 1
     excess_cost_coefficient: int = 0
     budget_s: float | None = None
+    truncated_km: bool = False
 
 
 PAPER = ORToolsSettings()
@@ -93,13 +115,17 @@ the routes back (under 2 ms)."""
 _STATUS = {v.number: v.name for v in routing_enums_pb2.RoutingSearchStatus.DESCRIPTOR.enum_types[0].values}
 
 
-def _node_matrix(problem: Problem) -> np.ndarray:
-    """Integer-metre arc costs over tasks ``0..T-1`` then depots ``T..T+R-1`` (depot to depot: 0)."""
+def _node_matrix(problem: Problem, truncated_km: bool = False) -> np.ndarray:
+    """Integer arc costs over tasks ``0..T-1`` then depots ``T..T+R-1`` (depot to depot: 0).
+
+    Rounded metres, or with ``truncated_km`` whole kilometres rounded down (the released adapter's).
+    """
     T, R = problem.n_tasks, problem.n_robots
+    integer = (lambda m: np.floor(m / 1000.0)) if truncated_km else np.rint
     cost = np.zeros((T + R, T + R), dtype=np.int64)
-    cost[:T, :T] = np.rint(problem.C_t)
-    cost[T:, :T] = np.rint(problem.C_rt)
-    cost[:T, T:] = np.rint(problem.C_tr)
+    cost[:T, :T] = integer(problem.C_t)
+    cost[T:, :T] = integer(problem.C_rt)
+    cost[:T, T:] = integer(problem.C_tr)
     np.fill_diagonal(cost, 0)
     return cost
 
@@ -130,8 +156,13 @@ class ORToolsSolver:
     name = "ortools"
     profile = PAPER
 
-    def __init__(self, **settings) -> None:
+    def __init__(self, compat: str = "default", **settings) -> None:
+        """``compat="reference"``: the released adapter's truncated kilometre costs (the paper profile only)."""
+        if check_compat(self.name, compat) == "reference":
+            settings = {**settings, "truncated_km": True}
         self.settings = replace(self.profile, **settings)
+        if self.settings.truncated_km and self.settings.minmax:
+            raise InputError(f"{self.name}: truncated kilometre costs (compat 'reference') are the paper profile's only")
         self.params = asdict(self.settings)
 
     def warm_up(self) -> None:
@@ -155,7 +186,7 @@ class ORToolsSolver:
         depots = [T + i for i in range(R)]
         manager = pywrapcp.RoutingIndexManager(T + R, R, depots, depots)
         routing = pywrapcp.RoutingModel(manager)
-        cost = _node_matrix(problem)
+        cost = _node_matrix(problem, s.truncated_km)
         arc = routing.RegisterTransitMatrix(cost.tolist())
         routing.SetArcCostEvaluatorOfAllVehicles(arc)
         demand = routing.RegisterUnaryTransitVector([1] * T + [0] * R)

@@ -29,6 +29,7 @@ from mrtpp.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.problem import Problem, Solution, evaluate
 from mrtpp.scenario import derive_seed, draw_instance
+from mrtpp.solver import NO_CONVERGENCE
 
 _PACKAGES = ("mrtpp", "numpy", "numba", "scipy", "shapely", "ortools", "elkai", "highspy", "gurobipy")
 
@@ -139,7 +140,9 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
     ``max_tasks`` or ``max_distance``, limits the paper treats as soft); one that leaves tasks out or
     repeats them has no comparable length and is scored with the penalty distance, like a failure.
     A solve whose measured time exceeds the limit is a timeout (the paper's rule), whatever the kill at
-    the limit plus grace did; its routes and measured time are kept for inspection, not scored.
+    the limit plus grace did; so is one that answered with ``info["status"] ==``
+    :data:`~mrtpp.solver.NO_CONVERGENCE` (it stopped early only because it could never finish, e.g. CBBA
+    whose rounds repeat). Their routes and measured time are kept for inspection, not scored.
     """
     row = {
         "instance": job.instance, "trial": job.trial, "solver": job.entry.label, "config_hash": job.config_hash,
@@ -152,10 +155,13 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:
         "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
     row["concurrent_solves"] = outcome.concurrent_solves
-    if outcome.status == "returned" and outcome.solve_time_s > config.time_limit_s:
+    unconverged = outcome.status == "returned" and outcome.info.get("status") == NO_CONVERGENCE
+    if outcome.status == "returned" and (outcome.solve_time_s > config.time_limit_s or unconverged):
+        error = (f"stopped without converging ({outcome.info.get('stopped_by')}) after {outcome.solve_time_s:.4g} s"
+                 if unconverged else
+                 f"answered after {outcome.solve_time_s:.4g} s, over the {config.time_limit_s:g} s limit")
         row.update(status="timeout", solve_time_s=config.time_limit_s, routes=outcome.routes, violations=[],
-                   max_distance_m=config.penalty_m, total_distance_m=None,
-                   error=f"answered after {outcome.solve_time_s:.4g} s, over the {config.time_limit_s:g} s limit",
+                   max_distance_m=config.penalty_m, total_distance_m=None, error=error,
                    info={**outcome.info, "measured_solve_time_s": outcome.solve_time_s})
         return row
     if outcome.status == "returned":
