@@ -493,10 +493,25 @@ def _ruin_recreate(seq, n_route, length, fwd, route_of, pos_of, near_task, dirty
 
 
 @njit(cache=True)
-def _sorted_below(candidate, reference, or_equal):
-    """Lengths sorted from the longest down: ``candidate`` lexicographically below ``reference`` (or equal)."""
-    a = np.sort(candidate)[::-1]
-    b = np.sort(reference)[::-1]
+def _descending(lengths, out):
+    """``lengths`` sorted from the longest down into ``out`` (insertion sort: a few dozen routes)."""
+    for i in range(len(lengths)):
+        value = lengths[i]
+        pos = i
+        while pos > 0 and out[pos - 1] < value:
+            out[pos] = out[pos - 1]
+            pos -= 1
+        out[pos] = value
+
+
+@njit(cache=True)
+def _sorted_below(candidate, reference, or_equal, a, b):
+    """Lengths sorted from the longest down: ``candidate`` lexicographically below ``reference`` (or equal).
+
+    ``a`` and ``b`` are scratch arrays of the same size.
+    """
+    _descending(candidate, a)
+    _descending(reference, b)
     for i in range(len(a)):
         if a[i] != b[i]:
             return a[i] < b[i]
@@ -505,6 +520,7 @@ def _sorted_below(candidate, reference, or_equal):
 
 @njit(cache=True)
 def _now_s():
+    """``time.perf_counter()`` from inside a kernel (seconds)."""
     with objmode(now="float64"):
         now = time.perf_counter()
     return now
@@ -541,8 +557,10 @@ def _search(routes, n_route, D, near_task, near_depot, max_tasks, max_distance, 
         moves += _improve_route(robot, seq, n_route, length, fwd, route_of, pos_of, buf_a, D, n_tasks)
     moves += _local_search(dirty, seq, n_route, length, fwd, route_of, pos_of, near_task, near_depot, buf_a, buf_b,
                            D, max_tasks, max_distance, n_tasks, start_focus)
-    current = (seq.copy(), n_route.copy(), length.copy(), fwd.copy(), route_of.copy(), pos_of.copy())
+    cur_seq, cur_n, cur_length = seq.copy(), n_route.copy(), length.copy()
+    cur_fwd, cur_route_of, cur_pos_of = fwd.copy(), route_of.copy(), pos_of.copy()
     best_seq, best_n, best_length = seq.copy(), n_route.copy(), length.copy()
+    scratch_a, scratch_b = np.empty(n_robots), np.empty(n_robots)
     rounds = kept = improved = 0
     timed_out = False
     while rounds < iterations:
@@ -555,21 +573,26 @@ def _search(routes, n_route, D, near_task, near_depot, max_tasks, max_distance, 
                           max_distance, n_tasks, noise):
             moves += _local_search(dirty, seq, n_route, length, fwd, route_of, pos_of, near_task, near_depot, buf_a,
                                    buf_b, D, max_tasks, max_distance, n_tasks, focus)
-            if _sorted_below(length, current[2], True):
+            if _sorted_below(length, cur_length, True, scratch_a, scratch_b):
                 kept += 1
-                current = (seq.copy(), n_route.copy(), length.copy(), fwd.copy(), route_of.copy(), pos_of.copy())
-                if _sorted_below(length, best_length, False):
+                cur_seq[:] = seq
+                cur_n[:] = n_route
+                cur_length[:] = length
+                cur_fwd[:] = fwd
+                cur_route_of[:] = route_of
+                cur_pos_of[:] = pos_of
+                if _sorted_below(length, best_length, False, scratch_a, scratch_b):
                     improved += 1
                     best_seq[:] = seq
                     best_n[:] = n_route
                     best_length[:] = length
                 continue
-        seq[:] = current[0]
-        n_route[:] = current[1]
-        length[:] = current[2]
-        fwd[:] = current[3]
-        route_of[:] = current[4]
-        pos_of[:] = current[5]
+        seq[:] = cur_seq
+        n_route[:] = cur_n
+        length[:] = cur_length
+        fwd[:] = cur_fwd
+        route_of[:] = cur_route_of
+        pos_of[:] = cur_pos_of
     for robot in range(n_robots):
         n_route[robot] = best_n[robot]
         routes[robot, :best_n[robot]] = best_seq[robot, 1:best_n[robot] + 1]
