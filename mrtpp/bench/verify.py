@@ -37,11 +37,12 @@ class Check:
 def deterministic_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
     """The grid's answered runs of solvers that are not anytime searches, interleaved by solver."""
     anytime = {e.label for e in config.solvers if getattr(registry.task_solver(e.name), "anytime", False)}
-    per_solver: dict[str, list[dict]] = {}
+    per_solver: dict[str, dict[tuple, dict]] = {}
     for row in grid_rows(config, rows):
         if row["status"] in ANSWERED and row["solver"] not in anytime:
-            per_solver.setdefault(row["solver"], []).append(row)
-    order = [sorted(mine, key=lambda r: (r["trial"], r["instance"])) for mine in per_solver.values()]
+            key = (row["instance"], row["trial"], row["config_hash"])
+            per_solver.setdefault(row["solver"], {})[key] = row  # an instance of two groups is one run
+    order = [sorted(mine.values(), key=lambda r: (r["trial"], r["instance"])) for mine in per_solver.values()]
     return [row for batch in zip_longest(*order) for row in batch if row is not None]
 
 

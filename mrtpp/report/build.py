@@ -15,14 +15,20 @@ from mrtpp.report.vs_paper import write_table1_vs_paper
 
 
 def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
-    """The stored rows that belong to ``config``'s grid (same instances, trials, solvers and settings)."""
-    wanted = {(spec, trial, entry.label, config.config_hash(entry)): group.name
-              for group in config.groups for spec in group.instances for trial in range(config.trials)
-              for entry in config.solvers}
+    """The stored rows that belong to ``config``'s grid (same instances, trials, solvers and settings).
+
+    An instance listed in several groups (Table I's T200R50) is the same draw in each: its rows appear
+    once per group, with that group's name.
+    """
+    wanted: dict[tuple, list[str]] = {}
+    for group in config.groups:
+        for spec in group.instances:
+            for trial in range(config.trials):
+                for entry in config.solvers:
+                    wanted.setdefault((spec, trial, entry.label, config.config_hash(entry)), []).append(group.name)
     picked = []
     for row in rows:
-        group = wanted.get((row["instance"], row["trial"], row["solver"], row["config_hash"]))
-        if group is not None:
+        for group in wanted.get((row["instance"], row["trial"], row["solver"], row["config_hash"]), []):
             picked.append({**row, "grp": group})
     return picked
 
