@@ -312,7 +312,8 @@ def test_cbba_unwarped_bids_cycle_on_non_metric_costs_and_warped_bids_converge()
     # from round 3 on the paths repeat every 4 rounds, without ever settling
     assert all(routes[r] == routes[r + 4] for r in range(2, 12))
     assert all(routes[r] != routes[r + 1] for r in range(2, 15))
-    assert not CBBASolver(stop_on_repeat=False, max_rounds=500).solve(problem, time_limit=60.0, seed=0).info["converged"]
+    endless = CBBASolver(stop_on_repeat=False, max_rounds=500).solve(problem, time_limit=60.0, seed=0)
+    assert not endless.info["converged"]
     warped = CBBAWarpedSolver().solve(problem, time_limit=60.0, seed=0)
     assert warped.info["converged"] and warped.info["warped_bids"] > 0
     assert warped.info["unassigned_tasks"] == [] and warped.info["contested_tasks"] == []

@@ -36,8 +36,10 @@ scores as the paper scored CBBA's timeouts (the limit and the penalty distance).
 Table I trial-0 draws (OVS matrices; unwarped, over-limit rule on; process CPU time on this 2-core
 machine under a load of 10 to 13): 6 repeat (T200R50, T200R90, T300R50, T450R50: period 4, seen in
 round 67; T250R50: period 4, round 131; T200R70: period 8, round 135) after 1.7 to 6.9 s; the other 11
-converge in 19 to 193 rounds (0.36 to 10.6 s), 12.17 to 12.81 km. No run needs the limit. The paper's CBBA ran 600 s on nearly every instance: a rule that cycles is
-stopped here in seconds instead of being timed to 600 s, and one that converges is not a timeout at all.
+converge in 19 to 193 rounds (0.36 to 10.6 s), 12.17 to 12.81 km. No run needs the limit. With the
+over-limit rule off (the released code) all 17 runs end the same way. The paper's CBBA ran 600 s on
+nearly every instance: a rule that cycles is stopped here in seconds instead of being timed to 600 s,
+and one that converges is not a timeout at all.
 
 **Bid warping.** Choi et al. prove convergence for scores with diminishing marginal gains: adding tasks
 to a bundle never raises the gain of another. Insertion gains keep that only while the costs obey the

@@ -47,7 +47,8 @@ with this module's stage 2):
 
 ("HiGHS vertex": the uncapacitated model on HiGHS; "least max load": among the uncapacitated optima the
 fewest tasks on the busiest robot, then the least total; "random": a seeded uniform optimum;
-"capacity+HiGHS" was this profile before, 17.22 km at T200R50 against the paper's 13.56.) Every robot
+"capacity+HiGHS" was this profile before, 17.22 km at T200R50 against the paper's 13.56; its T500R50
+run was not finished.) Every robot
 nearest in id order instead (lowest id within ``z``) gives 37 to 78 km. Nearest depot is closest to the
 paper's column among the uncapacitated choices and keeps half the paper's rise with the number of tasks,
 which a capacity row removes (the capacitated profiles stay flat at 12.5 to 13.6 km). It is also what

@@ -162,7 +162,7 @@ class ORToolsSolver:
             settings = {**settings, "truncated_km": True}
         self.settings = replace(self.profile, **settings)
         if self.settings.truncated_km and self.settings.minmax:
-            raise InputError(f"{self.name}: truncated kilometre costs (compat 'reference') are the paper profile's only")
+            raise InputError(f"{self.name}: truncated kilometre costs (compat 'reference') are for the paper profile")
         self.params = asdict(self.settings)
 
     def warm_up(self) -> None:
