@@ -40,7 +40,7 @@ from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution, evaluate
 
 DEFAULT_ITERATIONS = 100
-"""Perturbation rounds of a default solve (a T500R50 solve takes about 50 ms on the development machine)."""
+"""Perturbation rounds of a default solve: a T500R50 solve stays within tens of milliseconds."""
 
 NEIGHBOURS = 16  # nearest tasks of each task that the moves between routes try
 NEAR_DEPOTS = 4  # nearest depots of each task, for moves to the ends of (possibly empty) routes
