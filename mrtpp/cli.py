@@ -363,12 +363,14 @@ def _run_stored_grid(name: str, config, store, results_dir: Path, executor, work
                      f"{r.best_known_km:.2f}", f"{r.gap_best_known_pct_mean:.2f}", str(r.timeouts + r.crashes),
                      str(r.infeasible))
     out.print(view)
-    failed = int((table["timeouts"] + table["crashes"]).sum()) if not table.empty else 0
+    timeouts = int(table["timeouts"].sum()) if not table.empty else 0
+    crashes = int(table["crashes"].sum()) if not table.empty else 0
     infeasible = int(table["infeasible"].sum()) if not table.empty else 0
     out.print(f"runs: {summary.runs} new, {summary.skipped} already stored")
-    out.print(f"failures (timeouts + crashes) in the grid: {failed}; infeasible solutions: {infeasible}")
+    out.print(f"in the grid: {timeouts} timeouts (scored as the paper scores them), {crashes} crashes, "
+              f"{infeasible} infeasible solutions")
     out.print(f"wall time: {summary.wall_time_s:.1f} s; wrote " + ", ".join(str(p) for p in written))
-    if failed:
+    if crashes:
         raise typer.Exit(1)
 
 

@@ -46,7 +46,9 @@ def test_smoke_grid_with_every_registered_solver(tmp_path):
     with ResultsStore(tmp_path) as store:
         rows = store.rows()
     assert len(rows) == expected
-    assert {r["status"] for r in rows} <= {"ok", "infeasible"}
+    for row in rows:  # the paper profile of CBBA may cycle: a timeout row, stopped at the repeat
+        assert row["status"] in ("ok", "infeasible") or (row["solver"] == "cbba" and row["status"] == "timeout"
+                                                         and row["info"]["stopped_by"] == "repeat"), row
     written = build_report("test", config, rows, tmp_path)
     table = list(csv.DictReader((tmp_path / "test.csv").open()))
     assert list(table[0]) == COLUMNS and len(table) == 2 * len(registry.TASK_SOLVERS)
