@@ -69,3 +69,17 @@ def test_ortools_minmax_counts_model_building_in_its_budget(shared_dir):
     solution, took_s = timed_solve("ortools-minmax", problem, 2.0)
     assert 1.8 <= took_s <= 2.4
     assert solution.info["search_limit_s"] < 2.0
+
+
+def test_lkh3_minmax_can_start_from_the_balanced_insertion(shared_dir):
+    from baselines.tasks.balanced_insertion import balanced_insertion
+    from baselines.tasks.lkh3 import LKH3MinMaxSolver
+    from mrtpp.problem import Solution
+
+    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+    solver = LKH3MinMaxSolver(budget_s=1.0, balanced_start=True)
+    solver.warm_up()
+    solution = solver.solve(problem, time_limit=60.0, seed=0)
+    start = evaluate(problem, Solution(balanced_insertion(problem)))
+    assert evaluate(problem, solution).feasible
+    assert evaluate(problem, solution).max_distance_m <= start.max_distance_m

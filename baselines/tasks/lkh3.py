@@ -53,7 +53,11 @@ robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`
     problem is printed once: the graphs of all targets share one scale and differ in their start arcs
     (``scale_m`` of :func:`adcvrp_graph`);
   - ``subgradient = false``: no subgradient ascent (``SUBGRADIENT = NO``). The ascent took 10 s of CPU
-    on T500R50-s1-exact (0.6 s on T200R20), so at a 10 s budget no run finished there; without it two did.
+    on T500R50-s1-exact (0.6 s on T200R20), so at a 10 s budget no run finished there; without it two did;
+  - ``balanced_start = true`` (off by default) starts from the ``ortools-minmax`` construction
+    :func:`~baselines.tasks.balanced_insertion.balanced_insertion` instead of the greedy tour: at a 10 s
+    budget on T200R20-s1-exact, seeds 0, 1, 2, 12059, 12059, 12079 m where the greedy start gave 12475,
+    12409, 12413 m (both at load 6 to 7); on T500R50-s1-exact that start is at the lower bound (0.37 s).
 
   It stops at the budget ``budget_s`` (wall time from the start of ``solve``, LKH-3's start-up excluded:
   the child process is started by ``warm_up``) or when the best route is within ``tolerance_m`` of the
@@ -74,6 +78,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines.tasks import lkh_runner
+from baselines.tasks.balanced_insertion import balanced_insertion
 from baselines.tasks.limits import Deadline
 from mrtpp.problem import Problem, Solution, evaluate, lower_bound_m
 
@@ -94,6 +99,9 @@ class LKH3Settings:
     own_depot : enforce returns to the robot's own depot with arc offsets (see the module docstring).
     greedy_start : paper profile: start LKH-3 from :func:`greedy_tour` instead of from scratch (the
         min-max profile always does).
+    balanced_start : min-max profile: the first incumbent is
+        :func:`~baselines.tasks.balanced_insertion.balanced_insertion` (the ``ortools-minmax`` start)
+        instead of :func:`greedy_tour`.
     subgradient : run LKH-3's subgradient ascent for its candidate sets (once per min-max search, its
         penalties reused through ``PI_FILE``); ``False`` is ``SUBGRADIENT = NO``.
     """
@@ -109,6 +117,7 @@ class LKH3Settings:
     own_depot: bool = True
     greedy_start: bool = False
     subgradient: bool = True
+    balanced_start: bool = False
 
 
 PAPER = LKH3Settings(own_depot=False)
@@ -266,17 +275,26 @@ def greedy_tour(problem: Problem, vehicles: int) -> tuple[int, ...]:
         robot = next(i for i in np.argsort(problem.C_rt[:, task], kind="stable") if room[i] > 0)
         members[robot].append(int(task))
         room[robot] -= 1
+    routes = []
+    for v in range(R):
+        left, legs, route = list(members[v]), problem.C_rt[v], []
+        while left:
+            task = min(left, key=lambda j: legs[j])
+            left.remove(task)
+            route.append(task)
+            legs = problem.C_t[task]
+        routes.append(route)
+    return tour_of_routes(routes, T, V)
+
+
+def tour_of_routes(routes: list[list[int]], n_tasks: int, vehicles: int) -> tuple[int, ...]:
+    """The transform's tour that drives robot ``i`` along ``routes[i]`` (ids as LKH prints them)."""
+    T, V = n_tasks, vehicles
     dimension = 2 * V + T + 1
     tour: list[int] = []
     for v in range(V):
         tour += [1 if v == 0 else dimension + v, 2 + v]
-        if v < R:
-            left, legs = list(members[v]), problem.C_rt[v]
-            while left:
-                task = min(left, key=lambda j: legs[j])
-                left.remove(task)
-                tour.append(2 + V + task)
-                legs = problem.C_t[task]
+        tour += [2 + V + task for task in (routes[v] if v < len(routes) else [])]
         tour.append(2 + V + T + v)
     return tuple(tour)
 
@@ -363,8 +381,9 @@ class LKH3Solver:
         scale = adcvrp_graph(problem, limit_m, own_depot=s.own_depot)
         head, _, rest = adcvrp_text(problem, scale).partition("EDGE_WEIGHT_SECTION\n")
         tail = rest.partition("\n")[2]
-        greedy = routes_from_tour(list(greedy_tour(problem, scale.vehicles)), problem.n_robots, problem.n_tasks,
-                                  scale.vehicles)
+        first_tour = tour_of_routes(balanced_insertion(problem), problem.n_tasks, scale.vehicles) \
+            if s.balanced_start else greedy_tour(problem, scale.vehicles)
+        greedy = routes_from_tour(list(first_tour), problem.n_robots, problem.n_tasks, scale.vehicles)
         first = evaluate(problem, Solution(greedy.routes))
         best, high = (greedy, first.max_distance_m) if first.feasible else (None, math.inf)
         start = greedy
