@@ -504,16 +504,16 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
             ax.bar(x - width / 2, ours, width, color=[colours[p] for p in planners], label="ours")
             ax.bar(x + width / 2, paper, width, color=[colours[p] for p in planners], alpha=0.35,
                    hatch="//", label="paper")
-            if row == 0:
-                for xi, value in zip(x, paper):
-                    if value >= PAPER_TIMEOUT_MS:
-                        ax.annotate("paper:\ntimeout", (xi + width / 2, value), ha="center", va="bottom", fontsize=7)
             ax.set_xticks(x, planners, rotation=30)
             ax.set_ylabel(label)
             ax.grid(axis="y", alpha=0.3)
             if row == 0:
                 ax.set_yscale("log")
                 ax.set_title(f"{env} ({int(part['tests'].iloc[0])} tests)")
+                for xi, value in zip(x, paper):
+                    if value >= PAPER_TIMEOUT_MS:
+                        ax.annotate("paper:\ntimeout", (xi + width / 2, value), ha="center", va="bottom", fontsize=7)
+                        ax.set_ylim(top=6.0 * value)
         if searches:
             ax = axes[2, column]
             values = [part["expansions_mean"].get(p, np.nan) for p in searches]
@@ -538,11 +538,12 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
 
 
 def report_footer(config: PathsConfig, tests: int, results_dir: str | os.PathLike) -> list[str]:
-    """Markdown lines: the command that reproduces the run, the machine and the package versions."""
+    """Markdown lines: the command that reproduces the run, the machine (with its load) and the versions."""
     from mrtpp.bench.runner import machine, versions
 
     maps = " ".join(f"--map {entry.env}={entry.map}" for entry in config.maps)
     host = machine()
+    load = os.getloadavg()
     found = versions()
     for name in ("torch", "threadpoolctl"):
         try:
@@ -550,7 +551,9 @@ def report_footer(config: PathsConfig, tests: int, results_dir: str | os.PathLik
         except metadata.PackageNotFoundError:
             continue
     return ["", f"Command: `mrtpp reproduce paths --tests {tests} {maps} --results {results_dir}`.", "",
-            f"Machine: {host['processor']}, {host['cpus']} cores ({host['system']} {host['machine']}).", "",
+            f"Machine: {host['processor']}, {host['cpus']} cores ({host['system']} {host['machine']}); load "
+            f"average when this report was written (1, 5, 15 min): {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} "
+            "(a load above the core count means the timed queries shared the cores with other work).", "",
             "Versions: " + ", ".join(f"{k} {v}" for k, v in sorted(found.items())) + ".", ""]
 
 

@@ -79,7 +79,11 @@ def timing(
     full_repeats: int = typer.Option(3, "--full-repeats", help="Whole-grid encodings to time."),
     weights: str = typer.Option("authors", "--weights", help="authors, mrtpp or an archive file."),
 ) -> None:
-    """Where a Neural A* query's time goes: encoder windows, search + smoothing, and the whole-grid encoder."""
+    """Where a Neural A* query's time goes: encoder windows, search + smoothing, and the whole-grid encoder.
+
+    The pairs are the first ``queries`` of the Fig. 3 experiment's (same seed); the grid settings are
+    the scenario's. Also prints the mean path length and expansions, to compare weights on those pairs.
+    """
     import statistics
     import time
 
@@ -103,12 +107,14 @@ def timing(
     planner = NeuralAStarPlanner(pmap, robot_radius_m=entry.robot_radius_m, **settings)
     build_s = time.perf_counter() - begin
     planner.plan(starts[0], goals[0])
-    total, encoder = [], []
+    total, encoder, lengths, expansions = [], [], [], []
     for start, goal in zip(starts, goals):
         begin = time.perf_counter()
-        planner.plan(start, goal)
+        path = planner.plan(start, goal)
         total.append(1000.0 * (time.perf_counter() - begin))
         encoder.append(planner.last_encoder_ms)
+        lengths.append(path.length_m if path is not None else np.nan)
+        expansions.append(planner.last_expansions if planner.last_expansions is not None else np.nan)
     x = CNNEncoder.inputs(planner.free2d, (0, 0), (planner.grid.ny - 1, planner.grid.nx - 1))
     full = []
     for _ in range(full_repeats):
@@ -120,4 +126,5 @@ def timing(
                f"(median of {queries}) {statistics.median(total):.2f} ms = encoder windows "
                f"{statistics.median(encoder):.2f} ms + search and smoothing {float(np.median(search)):.2f} ms; "
                f"whole-grid encoder (median of {full_repeats}, as encoder=full per query): "
-               f"{statistics.median(full):.0f} ms")
+               f"{statistics.median(full):.0f} ms; mean length {np.nanmean(lengths):.2f} m over "
+               f"{int(np.isfinite(lengths).sum())} paths, mean expansions {np.nanmean(expansions):.0f}")
