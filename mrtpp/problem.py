@@ -243,14 +243,6 @@ def evaluate(problem: Problem, solution: Solution) -> Evaluation:
                       complete)
 
 
-def lower_bound_m(problem: Problem) -> float:
-    """Lower bound on the largest route: ``max_j min_i (C_rt[i, j] + C_tr[j, i])``, in metres.
-
-    Every task is visited by some robot, which travels at least from its depot to the task and back.
-    """
-    return float((problem.C_rt + problem.C_tr.T).min(axis=0).max())
-
-
 def _scalar(value: Any, source: str, item: str) -> float:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real):
         raise InputError(f"{source}: {item}: expected a number, got {shown(value)}")

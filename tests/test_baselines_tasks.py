@@ -13,7 +13,8 @@ from baselines.tasks.lkh3 import LKH3MinMaxSolver, LKH3Solver
 from baselines.tasks.milp_lkh3 import (MILPLKH3CapacitySolver, MILPLKH3Solver, bottleneck_milp, bottleneck_threshold,
                                        order_routes)
 from baselines.tasks.ortools_routing import ORToolsMinMaxSolver, ORToolsSolver
-from mrtpp.problem import Problem, Solution, evaluate, load_problem, lower_bound_m, validate
+from mrtpp.bounds import lower_bound_m
+from mrtpp.problem import Problem, Solution, evaluate, load_problem, validate
 
 SOLVERS = {
     "ortools": lambda: ORToolsSolver(),

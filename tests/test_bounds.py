@@ -11,9 +11,13 @@ from mrtpp.bounds import closure, lower_bound_m, lower_bounds, task_closure
 from mrtpp.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.problem import Problem, Solution, evaluate
-from mrtpp.problem import lower_bound_m as direct_legs_bound_m
 from mrtpp.scenario import draw_instance
 from small_instances import enumerated_optimum_m, non_metric_problem, small_problems
+
+
+def direct_legs_bound_m(problem: Problem) -> float:
+    """The textbook bound ``max_j min_i (C_rt[i, j] + C_tr[j, i])``: valid only on metric matrices."""
+    return float((problem.C_rt + problem.C_tr.T).min(axis=0).max())
 
 
 def test_task_closure_is_floyd_warshall():

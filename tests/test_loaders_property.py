@@ -18,10 +18,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
+from mrtpp.bounds import lower_bound_m
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map, map_from_dict, map_to_dict, save_map
-from mrtpp.problem import (Problem, Solution, evaluate, load_problem, load_solution, lower_bound_m,
-                           problem_from_dict, problem_to_dict, solution_document, solution_from_dict)
+from mrtpp.problem import (Problem, Solution, evaluate, load_problem, load_solution, problem_from_dict,
+                           problem_to_dict, solution_document, solution_from_dict)
 
 MUTATED = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 ROUND_TRIP = settings(max_examples=40, deadline=None)

@@ -1,4 +1,4 @@
-"""The problem model, the one evaluator, the validator, the lower bound and the problem and solution readers."""
+"""The problem model, the one evaluator, the validator and the problem and solution readers."""
 
 import json
 import math
@@ -6,9 +6,10 @@ import math
 import numpy as np
 import pytest
 
+from mrtpp.bounds import lower_bound_m
 from mrtpp.errors import InputError
-from mrtpp.problem import (Problem, Solution, evaluate, load_problem, load_solution, lower_bound_m,
-                           problem_from_dict, problem_to_dict, solution_document, solution_from_dict, validate)
+from mrtpp.problem import (Problem, Solution, evaluate, load_problem, load_solution, problem_from_dict,
+                           problem_to_dict, solution_document, solution_from_dict, validate)
 
 # Two robots, three tasks, deliberately asymmetric so every matrix direction is checked.
 C_RT = [[1.0, 2.0, 3.0],
@@ -69,11 +70,6 @@ def test_evaluate_reports_too_few_routes_and_treats_missing_robots_as_idle():
     assert evaluation.distances_m.tolist() == [1.0 + 10.0 + 30.0 + 300.0, 0.0]
     assert evaluation.violations == ["1 routes for 2 robots"]
     assert not evaluation.feasible
-
-
-def test_lower_bound_is_the_hardest_task_by_its_best_round_trip():
-    # task 0: min(1 + 100, 4 + 400) = 101; task 1: min(202, 505) = 202; task 2: min(303, 606) = 303
-    assert lower_bound_m(small()) == 303.0
 
 
 def test_from_matrices_broadcasts_scalars_and_keeps_lists():

@@ -32,7 +32,7 @@ robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`
   solves identically with and without it), and for those its min-max penalty ignores
   ``MTSP_MAX_SIZE`` (checked: capacity 6 gave a 15-task route), so that objective cannot carry
   ``max_tasks``. The min-max profile therefore keeps the ADCVRP and steps the route limit down from
-  the best largest route found towards :func:`mrtpp.problem.lower_bound_m`, one LKH-3 run per step:
+  the best largest route found towards :func:`mrtpp.bounds.lower_bound_m`, one LKH-3 run per step:
 
   - the first incumbent is :func:`greedy_tour` (13928 m on T200R20-s1-exact), kept until a run beats it
     (a run at the real 15 km limit returned a worse largest route than its own start);
@@ -80,7 +80,8 @@ import numpy as np
 from baselines.tasks import lkh_runner
 from baselines.tasks.balanced_insertion import balanced_insertion
 from baselines.tasks.limits import Deadline
-from mrtpp.problem import Problem, Solution, evaluate, lower_bound_m
+from mrtpp.bounds import lower_bound_m
+from mrtpp.problem import Problem, Solution, evaluate
 
 
 @dataclass(frozen=True)

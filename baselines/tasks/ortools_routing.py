@@ -29,7 +29,7 @@ route sizes.
 * ``ortools-minmax``: adds a distance dimension whose capacity is each robot's ``max_distance`` (less
   0.5 m per leg, so the real route keeps it too). The objective is the total distance, plus 1000 per
   metre of the longest route (the global span), plus 100 per metre by which each route ends above the
-  lower bound :func:`mrtpp.problem.lower_bound_m` (a soft upper bound on every route's end). The span
+  lower bound :func:`mrtpp.bounds.lower_bound_m` (a soft upper bound on every route's end). The span
   alone moves only the one longest route, and the total-distance moves it leaves are each an accepted
   solution, slow to commit (about 30 a second here); the excess term gives every long route a gradient
   towards the bound, which is what a min-max search needs. The first solution is this adapter's own
@@ -66,7 +66,8 @@ from baselines.tasks.balanced_insertion import balanced_insertion
 from baselines.tasks.limits import Deadline
 from mrtpp.auction import check_compat
 from mrtpp.errors import InputError
-from mrtpp.problem import Problem, Solution, lower_bound_m
+from mrtpp.bounds import lower_bound_m
+from mrtpp.problem import Problem, Solution
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,7 @@ class ORToolsSettings:
     minmax : add the distance dimension with a global span cost.
     span_cost_coefficient : weight of the longest route against the total distance (min-max only).
     excess_cost_coefficient : weight per metre by which each route exceeds the lower bound
-        :func:`mrtpp.problem.lower_bound_m` (a soft upper bound on every route's end; 0 = none; min-max only).
+        :func:`mrtpp.bounds.lower_bound_m` (a soft upper bound on every route's end; 0 = none; min-max only).
     neighbors_ratio : local-search operators look only at this share of each node's nearest
         neighbours (``ls_operator_neighbors_ratio``; 1 = all), at least ``min_neighbors`` of them.
     budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
