@@ -101,7 +101,7 @@ def write_anytime(results_dir: str | Path, solves: list[dict], provenance: dict,
             f"Load average (1, 5, 15 min) at the start: {tuple(round(x, 2) for x in provenance.get('load_start', ()))}"
             + (f"; at the end of the solves, from {min(loads)} to {max(loads)}.\n" if loads else ".\n"),
             "Every distance is recomputed from the routes by `mrtpp.problem.evaluate`; the gap is the largest "
-            "route over the lower bound `max_j min_i (C_rt[i, j] + C_tr[j, i])`.\n",
+            "route over the lower bound of `mrtpp.bounds` (valid on non-metric matrices).\n",
             anytime_markdown(table), f"![quality against time]({png.name})\n"]
     md.write_text("\n".join(text))
     fig = anytime_figure(table)
