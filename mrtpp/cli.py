@@ -646,17 +646,44 @@ def best_known_improve(
     out.print(f"{improved} best-known solution(s) improved; wrote {results_dir / 'best-known.json'}")
 
 
+def _perf_inflation() -> None:
+    """``perf --inflation``: the perf T200R20 instance (exact matrices) solved alone and beside a search."""
+    from mrtpp.bench.inflation import BUSY_SOLVER, measure_inflation
+    from mrtpp.costs import build_cost_matrices
+    from mrtpp.maps import load_map
+    from mrtpp.perf_workloads import PERF_SEED
+    from mrtpp.problem import Problem
+    from mrtpp.scenario import draw_instance
+
+    pmap = load_map("large")
+    instance = draw_instance(pmap, "T200R20", PERF_SEED)
+    matrices = build_cost_matrices(pmap, instance, "exact", workers=os.cpu_count() or 1, cache_dir=None)
+    problem = Problem.from_matrices("T200R20", instance.robots, instance.tasks, matrices.C_rt, matrices.C_t,
+                                    matrices.C_tr, map=pmap.name)
+    with console.status("inflation") as status:
+        result = measure_inflation(problem, progress=lambda text: status.update(f"inflation: {text}"))
+    for name, figures in result.items():
+        out.print(f"{name}: {1000 * figures['alone_s']:.2f} ms alone, {1000 * figures['beside_s']:.2f} ms beside "
+                  f"{BUSY_SOLVER}: {figures['ratio']:.2f}x (medians of 5, interleaved)")
+
+
 @app.command()
 def perf(
     quick: bool = typer.Option(False, "--quick", help="Fewer repetitions of the same workloads (about a minute)."),
     out_file: Path = typer.Option(Path("results/perf.json"), "--out", help="JSON file to write."),
     check_file: Optional[Path] = typer.Option(None, "--check", help="Baseline JSON: fail on regressions."),
     tolerance: float = typer.Option(0.30, "--tolerance", help="Allowed calibrated slowdown (0.30 = 30%)."),
+    inflation: bool = typer.Option(False, "--inflation", help="Instead: time solves alone and beside a busy "
+                                   "search (what a second --workers would do to every stored time)."),
 ) -> None:
     """Measure solve and query times (medians, calibrated) and optionally check them against a baseline."""
     from rich.table import Table
 
     from mrtpp.perf import check, load_perf, run_perf
+
+    if inflation:
+        _perf_inflation()
+        return
 
     baseline = load_perf(check_file) if check_file else None
     begin = time.perf_counter()
