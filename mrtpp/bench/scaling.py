@@ -62,10 +62,15 @@ def scaling_config(time_limit_s: float | None = None, budget_s: float | None = N
     return config
 
 
-def _rss_mb() -> float:
+def _status_mb(field: str) -> float:
+    """``VmRSS`` (resident now) or ``VmHWM`` (its peak) of this process in MiB, from ``/proc/self/status``.
+
+    ``VmHWM`` starts afresh with the process image, unlike ``ru_maxrss``, which a spawned child inherits
+    from the parent it was forked from before its ``exec``.
+    """
     with open("/proc/self/status") as status:
         for line in status:
-            if line.startswith("VmRSS:"):
+            if line.startswith(f"{field}:"):
                 return int(line.split()[1]) / 1024
     return float("nan")
 
@@ -79,7 +84,7 @@ def _build_child(conn, map_spec: str, instance, planner: str, robot_radius_m: fl
     import tracemalloc
 
     pmap = load_map(map_spec)
-    baseline_mb = _rss_mb()
+    baseline_mb = _status_mb("VmRSS")
     tracemalloc.start()
     begin = time.perf_counter()
     matrices = build_cost_matrices(pmap, instance, planner, robot_radius_m=robot_radius_m, workers=workers,
@@ -88,7 +93,7 @@ def _build_child(conn, map_spec: str, instance, planner: str, robot_radius_m: fl
     traced_peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
     conn.send({"build_time_s": matrices.build_time_s, "wall_s": wall_s, "cached": matrices.cached,
                "n_pairs": matrices.n_pairs, "baseline_rss_mb": baseline_mb,
-               "peak_rss_mb": _peak_mb(resource.RUSAGE_SELF), "traced_peak_mb": traced_peak_mb,
+               "peak_rss_mb": _status_mb("VmHWM"), "traced_peak_mb": traced_peak_mb,
                "workers_peak_rss_mb": _peak_mb(resource.RUSAGE_CHILDREN) if workers > 1 else None})
     conn.close()
 
@@ -98,7 +103,7 @@ def measure_build(config: BenchConfig, instance, planner: str, *, workers: int, 
     """Build ``instance``'s matrices with ``planner`` in a fresh process; its times and peak memory.
 
     Returns the build time (s), the wall time with the planner's construction, the process's resident
-    memory before the build and its peak (MiB, ``ru_maxrss``), the peak of what Python and NumPy
+    memory before the build and its peak (MiB, ``VmHWM``), the peak of what Python and NumPy
     allocated during the build (``tracemalloc``; numba's own allocations are not traced), and the
     peak of the worker processes with ``workers > 1``. The matrices are built even when ``cache_dir``
     has them (same values; the build is what is measured) and stored there.
@@ -128,8 +133,8 @@ def _solve_child(conn, job: Job, config: BenchConfig) -> None:
 def solve_measured(job: Job, config: BenchConfig) -> tuple[SolveOutcome, float]:
     """One isolated solve by the harness, and the peak resident memory of its solver process (MiB).
 
-    The solver's child is forked from a process holding the problem, so its peak includes the
-    problem's matrices it touched.
+    The solver's child is forked from the coordinator, so its peak includes the coordinator's resident
+    memory at the fork (recorded beside it as ``coordinator_rss_mb``).
     """
     context = multiprocessing.get_context("fork")
     receive, send = context.Pipe(duplex=False)
@@ -176,6 +181,7 @@ class Records:
 
 
 def _solve_record(study: str, matrices: str, job: Job, config: BenchConfig, exact: Problem | None) -> dict:
+    inherited_mb = _status_mb("VmRSS")
     outcome, peak_mb = solve_measured(job, config)
     row = make_row(job, outcome, config)
     record = {key: row[key] for key in ("instance", "solver", "config_hash", "status", "solve_time_s",
@@ -183,7 +189,7 @@ def _solve_record(study: str, matrices: str, job: Job, config: BenchConfig, exac
                                          "error", "routes", "concurrent_solves")}
     spec = parse_spec(job.instance)
     record.update(kind="solve", study=study, matrices=matrices, tasks=spec.n_tasks, robots=spec.n_robots,
-                  solve_peak_rss_mb=peak_mb, finished_at=row["finished_at"])
+                  solve_peak_rss_mb=peak_mb, coordinator_rss_mb=inherited_mb, finished_at=row["finished_at"])
     if exact is not None and row["routes"] is not None and row["status"] in ("ok", "infeasible"):
         on_exact = evaluate(exact, Solution(row["routes"]))
         record.update(exact_max_distance_m=on_exact.max_distance_m if on_exact.complete else None,

@@ -27,7 +27,7 @@ SIZE_COLUMNS = ["ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_
 """Per-size columns repeated on each of its rows: matrix build times (s) and peaks (MiB), bound set-up (s)."""
 SCALING_COLUMNS = ["tasks", "robots", "instance", "matrices", "solver", "status", "time_s_mean", "dist_km_mean",
                    "lb_km", "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "solve_peak_rss_mb",
-                   *SIZE_COLUMNS, "note"]
+                   "coordinator_rss_mb", *SIZE_COLUMNS, "note"]
 
 
 def _matrix_columns(records: list[dict]) -> dict[str, dict]:
@@ -77,6 +77,7 @@ def scaling_table(solves: list[dict], records: list[dict]) -> pd.DataFrame:
             "gap_pct_mean": 100 * (dist_m / lb_m - 1), "best_known_km": bk_m / 1000,
             "gap_best_known_pct_mean": 100 * (dist_m / bk_m - 1),
             "solve_peak_rss_mb": r.get("solve_peak_rss_mb", math.nan) if answered else math.nan,
+            "coordinator_rss_mb": r.get("coordinator_rss_mb", math.nan) if answered else math.nan,
             **{key: sizes.get(r["instance"], {}).get(key) for key in SIZE_COLUMNS},
             "note": _note(r),
         })
@@ -216,19 +217,22 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
         "# Scaling study: T100R10 to T5000R500 on the large map", origin, *notes,
         "## Solves\n\n" + markdown(shown, {"time_s_mean": 4, "dist_km_mean": 2, "lb_km": 2, "gap_pct_mean": 2,
                                                 "best_known_km": 2, "gap_best_known_pct_mean": 2,
-                                                "solve_peak_rss_mb": 0}),
+                                                "solve_peak_rss_mb": 0, "coordinator_rss_mb": 0}),
         "Gaps in %: to the lower bound (`mrtpp.bounds.lower_bound_m`) and to the best known (the least feasible "
         "largest route of this study for the draw). A solver whose run is not ok is not run at larger sizes "
-        "(`skipped`). Solve peak: resident memory of the solver's process (it inherits the problem).",
+        "(`skipped`). Solve peak: peak resident memory of the solver's process, which starts as a fork of the "
+        "coordinator and so includes what the coordinator held then (`coordinator_rss_mb`, recorded from the "
+        "T2000R200 OVS solves on; the T2000R200 and T5000R500 exact-matrix solves were forked from a "
+        "coordinator holding both sizes' problems).",
         "## Growth of the solve time (least-squares slope over the ok sizes)\n\n" + markdown(summary, {"growth_exponent": 2}),
         "## Matrix builds\n\n" + markdown(builds, {"build_time_s": 2, "wall_s": 2, "pairs_per_s": 0,
                                                        "matrices_mb": 1, "baseline_rss_mb": 0, "peak_rss_mb": 0,
                                                        "traced_peak_mb": 0}),
         "Build time: the pairs alone (planner construction excluded, loading numba's compiled kernels included: "
         "seconds, most of it at the small sizes); wall: with the construction. matrices: the three float64 "
-        "matrices, `8 (T^2 + 2 R T)` bytes, which is also the size of the cache file. Peak: `ru_maxrss` of a "
-        "fresh process doing only this build (baseline: the same process before it); traced: the peak of what "
-        "Python and NumPy allocated (numba's own buffers are not traced).",
+        "matrices, `8 (T^2 + 2 R T)` bytes, which is also the size of the cache file. Peak: resident peak of a "
+        "fresh process doing only this build (`VmHWM`; baseline: the same process before it); traced: the peak of "
+        "what Python and NumPy allocated (numba's own buffers are not traced).",
         "Lower bound and problem set-up per size (s): " + ", ".join(
             f"{r['instance']} {r['problem_time_s']:.1f}" for r in records if r.get("kind") == "problem"),
         "![scaling](scaling.png)",
