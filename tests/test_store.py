@@ -95,6 +95,9 @@ def _schema0_store(tmp_path, config: BenchConfig) -> None:
         for entry in config.solvers:
             db.execute("UPDATE runs SET config_hash = ? WHERE solver = ?",
                        (_schema0_config_hash(config, entry), entry.label))
+        for column in ("problem_hash", "concurrent_solves"):  # added with schema 1
+            db.execute(f"ALTER TABLE runs DROP COLUMN {column}")
+        db.execute("DROP TABLE best_known")
         db.execute("DROP TABLE grids")
         db.execute("CREATE TABLE grids (name TEXT PRIMARY KEY, config TEXT NOT NULL)")
         db.execute("INSERT INTO grids VALUES (?, ?)", (config.name, json.dumps(config_to_dict(config))))

@@ -274,8 +274,9 @@ def upgrade_store(results_dir: str | Path) -> tuple[int, int]:
         grids = list(db.execute("SELECT name, config FROM grids"))
         rekeyed = 0
         db.execute("ALTER TABLE grids ADD COLUMN identity TEXT NOT NULL DEFAULT ''")
-        db.execute("ALTER TABLE runs ADD COLUMN problem_hash TEXT")
-        db.execute("ALTER TABLE runs ADD COLUMN concurrent_solves INTEGER")
+        present = {record[1] for record in db.execute("PRAGMA table_info(runs)")}
+        for name in sorted(set(COLUMNS) - present):
+            db.execute(f"ALTER TABLE runs ADD COLUMN {name} {COLUMNS[name]}")
         db.execute(_BEST)
         for name, text in grids:
             config = config_from_dict(json.loads(text))
