@@ -34,8 +34,9 @@ robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`
   ``max_tasks``. The min-max profile therefore keeps the ADCVRP and steps the route limit down from
   the best largest route found towards :func:`mrtpp.bounds.lower_bound_m`, one LKH-3 run per step:
 
-  - the first incumbent is :func:`greedy_tour` (13928 m on T200R20-s1-exact), kept until a run beats it
-    (a run at the real 15 km limit returned a worse largest route than its own start);
+  - the first incumbent is the better of :func:`greedy_tour` (13928 m on T200R20-s1-exact) and the
+    balanced construction (see ``balanced_start``), kept until a run beats it (a run at the real 15 km
+    limit returned a worse largest route than its own start);
   - each run aims at ``target = best - share x (best - bound)`` and starts from the best tour
     (``INITIAL_TOUR_FILE``); ``share`` starts at 0.5 and halves after every run that finds nothing
     within its target (never below ``tolerance_m``); a failure proves nothing, so no floor rises.
@@ -54,10 +55,11 @@ robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`
     (``scale_m`` of :func:`adcvrp_graph`);
   - ``subgradient = false``: no subgradient ascent (``SUBGRADIENT = NO``). The ascent took 10 s of CPU
     on T500R50-s1-exact (0.6 s on T200R20), so at a 10 s budget no run finished there; without it two did;
-  - ``balanced_start = true`` (off by default) starts from the ``ortools-minmax`` construction
-    :func:`~baselines.tasks.balanced_insertion.balanced_insertion` instead of the greedy tour: at a 10 s
-    budget on T200R20-s1-exact, seeds 0, 1, 2, 12059, 12059, 12079 m where the greedy start gave 12475,
-    12409, 12413 m (both at load 6 to 7); on T500R50-s1-exact that start is at the lower bound (0.37 s).
+  - ``balanced_start = true`` (the default) also builds the ``ortools-minmax`` construction
+    :func:`~baselines.tasks.balanced_insertion.balanced_insertion` and the better feasible of the two
+    starts is the first incumbent: at a 10 s budget on T200R20-s1-exact, seeds 0, 1, 2, 12059, 12059,
+    12079 m (at load 6 to 7, and again at load 2) where the greedy start alone gave 12475, 12409, 12413 m (both at load 6 to 7), and 12231,
+    12218, 12326 m at load 2; on T500R50-s1-exact that start is at the lower bound (0.37 s).
 
   It stops at the budget ``budget_s`` (wall time from the start of ``solve``, LKH-3's start-up excluded:
   the child process is started by ``warm_up``) or when the best route is within ``tolerance_m`` of the
@@ -100,9 +102,9 @@ class LKH3Settings:
     own_depot : enforce returns to the robot's own depot with arc offsets (see the module docstring).
     greedy_start : paper profile: start LKH-3 from :func:`greedy_tour` instead of from scratch (the
         min-max profile always does).
-    balanced_start : min-max profile: the first incumbent is
-        :func:`~baselines.tasks.balanced_insertion.balanced_insertion` (the ``ortools-minmax`` start)
-        instead of :func:`greedy_tour`.
+    balanced_start : min-max profile: the first incumbent is the better feasible of :func:`greedy_tour`
+        and :func:`~baselines.tasks.balanced_insertion.balanced_insertion` (the ``ortools-minmax`` start);
+        ``False``: the greedy tour alone.
     subgradient : run LKH-3's subgradient ascent for its candidate sets (once per min-max search, its
         penalties reused through ``PI_FILE``); ``False`` is ``SUBGRADIENT = NO``.
     """
@@ -118,7 +120,7 @@ class LKH3Settings:
     own_depot: bool = True
     greedy_start: bool = False
     subgradient: bool = True
-    balanced_start: bool = False
+    balanced_start: bool = True
 
 
 PAPER = LKH3Settings(own_depot=False)
@@ -382,11 +384,14 @@ class LKH3Solver:
         scale = adcvrp_graph(problem, limit_m, own_depot=s.own_depot)
         head, _, rest = adcvrp_text(problem, scale).partition("EDGE_WEIGHT_SECTION\n")
         tail = rest.partition("\n")[2]
-        first_tour = tour_of_routes(balanced_insertion(problem), problem.n_tasks, scale.vehicles) \
-            if s.balanced_start else greedy_tour(problem, scale.vehicles)
-        greedy = routes_from_tour(list(first_tour), problem.n_robots, problem.n_tasks, scale.vehicles)
-        first = evaluate(problem, Solution(greedy.routes))
-        best, high = (greedy, first.max_distance_m) if first.feasible else (None, math.inf)
+        tours = [greedy_tour(problem, scale.vehicles)]
+        if s.balanced_start:
+            tours.append(tour_of_routes(balanced_insertion(problem), problem.n_tasks, scale.vehicles))
+        starts = [routes_from_tour(list(tour), problem.n_robots, problem.n_tasks, scale.vehicles) for tour in tours]
+        scored = [(evaluate(problem, Solution(found.routes)), found) for found in starts]
+        feasible = [(e.max_distance_m, k) for k, (e, _) in enumerate(scored) if e.feasible]
+        greedy = starts[min(feasible)[1]] if feasible else starts[0]
+        best, high = (greedy, min(feasible)[0]) if feasible else (None, math.inf)
         start = greedy
         share = 0.5  # of the gap between the best largest route and the lower bound: the next step
         run_s = max(s.min_run_s, s.run_share * (deadline.stop_at - deadline.start))
