@@ -34,7 +34,8 @@ def test_a_one_second_budget_returns_after_about_one_second(name, fixture, share
     problem = load_problem(shared_dir / f"fixtures/auction/{fixture}.json")
     for seed in (0, 1):
         solution, took_s = timed_solve(name, problem, 1.0, seed)
-        assert 0.9 <= took_s <= 1.2, f"{name} on {fixture} returned after {took_s:.3f} s"
+        proven = solution.info.get("stopped_by") == "lower bound reached"  # nothing left to search for
+        assert took_s <= 1.2 and (proven or took_s >= 0.9), f"{name} on {fixture} returned after {took_s:.3f} s"
         assert evaluate(problem, solution).feasible
 
 
