@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from mrtpp.bench.scaling import growth_exponent  # noqa: E402
+from mrtpp.bench.scaling import COMPARE_SOLVERS, growth_exponent  # noqa: E402
 
 SIZE_COLUMNS = ["ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb", "problem_time_s"]
 """Per-size columns repeated on each of its rows: matrix build times (s) and peaks (MiB), bound set-up (s)."""
@@ -153,7 +153,7 @@ def scaling_figure(table: pd.DataFrame, builds: pd.DataFrame, title: str = "") -
     ax.set_ylabel("time [s]")
     ax.set_title(title or "Solve time against size (x: the run failed; larger sizes skipped)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     return fig
 
@@ -245,6 +245,10 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
         "much longer the largest route of the OVS-planned solution is.",
         markdown(comparison, {"ovs_planned_km": 3, "exact_planned_km": 3, "difference_pct": 2,
                               "ovs_planned_on_ovs_km": 3}),
+        "Pairs left out because one of the two runs has no answer: " + ("; ".join(
+            f"{r['instance']} {r['solver']} on {r['matrices']} ({_note(r)})"
+            for r in table1_solves + solves
+            if r["status"] not in ("ok", "infeasible", "skipped") and r["solver"] in COMPARE_SOLVERS) or "none") + ".",
     ])
     (results_dir / "matrices-ovs-vs-exact.md").write_text(compare_text + "\n")
     written += [results_dir / "scaling.md", results_dir / "matrices-ovs-vs-exact.md"]
