@@ -1,4 +1,4 @@
-"""The regression check of `mrtpp perf` on synthetic numbers, and the stability of its calibration."""
+"""The regression check of `mrtpp perf` on synthetic numbers (the real workloads run in `make test`'s check)."""
 
 from mrtpp.perf import check
 
@@ -34,16 +34,6 @@ def test_missing_metric_fails():
 def test_tolerance_is_a_parameter():
     assert check(_result(12.0), _result(10.0), tolerance=0.1) != []
     assert check(_result(12.0), _result(10.0), tolerance=0.3) == []
-
-
-def test_back_to_back_quick_runs_pass_against_each_other():
-    """The real `mrtpp perf --quick` workloads, twice in a row: the second checks clean against the first."""
-    from mrtpp.perf import run_perf
-
-    first = run_perf(quick=True)
-    second = run_perf(quick=True)
-    assert set(first["metrics"]) == set(second["metrics"]) and first["quality"] == second["quality"]
-    assert check(second, first) == []
 
 
 def test_metrics_reported_only_are_not_checked():
