@@ -16,13 +16,12 @@ the jobs here carry the seed there (every draw is trial 0). Each finished solve 
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
 from mrtpp import registry
-from mrtpp.bench.config import SCENARIO_DIR, BenchConfig, Group, SolverEntry, load_config
+from mrtpp.bench.config import BenchConfig, Group, SolverEntry, load_config, read_scenario
 from mrtpp.bench.executors import LocalExecutor
 from mrtpp.bench.isolation import SolveOutcome
 from mrtpp.bench.runner import Job, machine, make_row, pending_jobs, versions
@@ -60,13 +59,7 @@ _KEYS = {"grid", "instances", "budgets_s", "seeds", "anytime", "beside"}
 
 def load_anytime(path: str | Path) -> AnytimeConfig:
     """Read an anytime scenario; a bare name such as ``anytime`` means ``scenarios/anytime.toml``."""
-    path = Path(path)
-    if not path.suffix and not path.exists():
-        path = SCENARIO_DIR / f"{path}.toml"
-    try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise InputError(f"{path}: cannot read scenario ({err})") from None
+    path, data = read_scenario(path)
     unknown = sorted(set(data) - _KEYS)
     if unknown:
         raise InputError(f"{path}: unknown key '{unknown[0]}'")

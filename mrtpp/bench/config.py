@@ -109,15 +109,21 @@ _SCALARS = {"name": str, "map": str, "planner": str, "robot_radius_m": float, "t
             "max_tasks": int, "max_distance_m": float, "discount": float, "distance_unit_m": float}
 
 
-def load_config(path: str | Path) -> BenchConfig:
-    """Read a scenario file; a bare name such as ``table1`` means ``scenarios/table1.toml``."""
+def read_scenario(path: str | Path) -> tuple[Path, dict]:
+    """The path and parsed TOML of a scenario file; a bare name such as ``table1`` means
+    ``scenarios/table1.toml``. An unreadable or malformed file is an :class:`InputError`."""
     path = Path(path)
     if not path.suffix and not path.exists():
         path = SCENARIO_DIR / f"{path}.toml"
     try:
-        data = tomllib.loads(path.read_text())
+        return path, tomllib.loads(path.read_text())
     except (OSError, tomllib.TOMLDecodeError) as err:
         raise InputError(f"{path}: cannot read scenario ({err})") from None
+
+
+def load_config(path: str | Path) -> BenchConfig:
+    """Read a benchmark grid's scenario file (see :func:`read_scenario`)."""
+    path, data = read_scenario(path)
     unknown = sorted(set(data) - set(_SCALARS) - {"groups", "solvers"})
     if unknown:
         raise InputError(f"{path}: unknown key '{unknown[0]}'")
