@@ -173,3 +173,12 @@ def test_every_row_records_how_many_solves_ran_at_once(tmp_path, test_solvers, w
     run_grid(config, tmp_path, LocalExecutor(workers), workers=1)
     with ResultsStore(tmp_path) as store:
         assert [r["concurrent_solves"] for r in store.rows()] == [workers, workers]
+
+
+def test_an_instance_listed_in_two_groups_is_solved_once(tmp_path):
+    from mrtpp.bench.runner import pending_jobs
+
+    config = small_config([SolverEntry("auction", "auction")], groups=(Group("a", ("T8R2",)), Group("b", ("T8R2",))),
+                          trials=2)
+    jobs = pending_jobs(config, set(), cache_dir=None, workers=1)
+    assert sorted((job.instance, job.trial) for job in jobs) == [("T8R2", 0), ("T8R2", 1)]

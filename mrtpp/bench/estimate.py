@@ -40,14 +40,13 @@ def estimate_seconds(config: BenchConfig, rows: list[dict]) -> tuple[float, floa
     for entry in config.solvers:
         config_hash = config.config_hash(entry)
         budgeted = getattr(registry.task_solver(entry.name), "anytime", False)
-        for group in config.groups:
-            for spec in group.instances:
-                for trial in range(config.trials):
-                    if (spec, trial, entry.label, config_hash) in stored:
-                        continue
-                    pending += 1
-                    worst += config.time_limit_s
-                    likely += min(config.time_limit_s, _guess(entry, spec, seen, budgeted, config))
+        for spec in dict.fromkeys(spec for group in config.groups for spec in group.instances):  # each once
+            for trial in range(config.trials):
+                if (spec, trial, entry.label, config_hash) in stored:
+                    continue
+                pending += 1
+                worst += config.time_limit_s
+                likely += min(config.time_limit_s, _guess(entry, spec, seen, budgeted, config))
     return likely, worst, pending
 
 

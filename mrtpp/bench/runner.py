@@ -99,7 +99,7 @@ def pending_jobs(
     on_matrix: Callable[[str, int, int, int], None] | None = None,
     scheduler: str | None = None,
 ) -> list[Job]:
-    """Every job of the grid that is not stored yet, with its problem built (matrices cached).
+    """Every job of the grid that is not stored yet, with its problem built (matrices cached), once each.
 
     ``on_matrix(instance, trial, done_pairs, total_pairs)`` reports matrix-building progress; with a Dask
     ``scheduler`` address the matrices are built on its workers.
@@ -108,12 +108,14 @@ def pending_jobs(
     hashes = {entry.label: config.config_hash(entry) for entry in config.solvers}
     settings = {entry.label: config.solver_settings(entry) for entry in config.solvers}
     jobs = []
+    done = set(done)  # grows as jobs are queued: an instance listed in two groups is solved once
     for group in config.groups:
         for spec in group.instances:
             for trial in range(config.trials):
                 missing = [e for e in config.solvers if (spec, trial, e.label, hashes[e.label]) not in done]
                 if not missing:
                     continue
+                done.update((spec, trial, e.label, hashes[e.label]) for e in missing)
                 seed = derive_seed(pmap.name, spec, trial)
                 instance = draw_instance(pmap, spec, seed, robot_radius_m=config.robot_radius_m)
                 progress = (lambda d, t, s=spec, k=trial: on_matrix(s, k, d, t)) if on_matrix else None
@@ -220,7 +222,7 @@ def run_grid(
     begin = time.perf_counter()
     results_dir = Path(results_dir)
     done = store.done_keys(redo_failed=redo_failed)
-    total = sum(len(g.instances) for g in config.groups) * config.trials * len(config.solvers)
+    total = len({spec for g in config.groups for spec in g.instances}) * config.trials * len(config.solvers)
     jobs = pending_jobs(config, done, cache_dir=results_dir / "cache", workers=workers, on_matrix=on_matrix,
                         scheduler=getattr(executor, "scheduler", None))
     if on_start:
