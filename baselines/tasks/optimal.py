@@ -62,15 +62,21 @@ from __future__ import annotations
 
 import importlib.metadata
 import math
+import time
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
 
 from baselines.tasks.limits import Deadline
-from mrtpp.auction import AuctionSolver
+from mrtpp.auction import AuctionSolver, warm_up_problem
 from mrtpp.bounds import closure, lower_bounds
 from mrtpp.problem import Problem, Solution, evaluate
+
+try:  # imported with the module, so no solve pays for it
+    import gurobipy
+except ImportError:  # the optional extra `gurobi`
+    gurobipy = None
 
 
 @dataclass(frozen=True)
@@ -270,7 +276,7 @@ class _Outcome:
 
 def _solve_highs(model: _Model, start: np.ndarray | None, time_limit_s: float, seed: int) -> _Outcome:
     import highspy
-    from highspy._core import _Highs
+    from highspy._core import _Highs, cb
 
     # ``highspy.Highs()`` installs Python callbacks, which prints HiGHS's banner on stdout whatever
     # ``output_flag`` says; the core class it wraps does not
@@ -289,10 +295,23 @@ def _solve_highs(model: _Model, start: np.ndarray | None, time_limit_s: float, s
               A.indptr[:-1].astype(np.int32), A.indices.astype(np.int32), A.data)
     if start is not None:
         h.setSolution(n, np.arange(n, dtype=np.int32), start)
+    # HiGHS's own time limit overran it by 60 to 75% here (0.79 s at 0.5 s, 3.5 s at 2 s on T12R3), so a
+    # callback also interrupts the search at the wall-clock deadline; HiGHS still returns 0.25 to 0.6 s
+    # after it (0.75 s at 0.5 s, 2.6 s at 2 s), so short budgets of this solver overrun by up to half
+    stop_at = time.perf_counter() + time_limit_s
+
+    def interrupt(kind, message, data_out, data_in, user_data):
+        if time.perf_counter() >= stop_at:
+            data_in.user_interrupt = True
+
+    h.setCallback(interrupt, None)
+    for kind in (cb.HighsCallbackType.kCallbackMipInterrupt, cb.HighsCallbackType.kCallbackSimplexInterrupt):
+        h.startCallback(kind)
     h.run()
     status = h.getModelStatus()
     Status = highspy.HighsModelStatus
-    name = {Status.kOptimal: "optimal", Status.kTimeLimit: "time limit", Status.kInfeasible: "infeasible"}.get(
+    name = {Status.kOptimal: "optimal", Status.kTimeLimit: "time limit", Status.kInterrupt: "time limit",
+            Status.kInfeasible: "infeasible"}.get(
         status, h.modelStatusToString(status))
     info = h.getInfo()
     values = np.asarray(h.getSolution().col_value) if info.primal_solution_status == 2 else None
@@ -300,8 +319,7 @@ def _solve_highs(model: _Model, start: np.ndarray | None, time_limit_s: float, s
 
 
 def _solve_gurobi(model: _Model, start: np.ndarray | None, time_limit_s: float, seed: int) -> _Outcome:
-    import gurobipy as gp
-    from gurobipy import GRB
+    gp, GRB = gurobipy, gurobipy.GRB
 
     equal = model.row_lb == model.row_ub
     lower = ~equal & np.isfinite(model.row_lb)
@@ -330,9 +348,10 @@ def _solve_gurobi(model: _Model, start: np.ndarray | None, time_limit_s: float, 
     return _Outcome(values, name, bound, f"gurobipy {importlib.metadata.version('gurobipy')}")
 
 
-def solve_milp(model: _Model, start: np.ndarray | None, *, backend: str, time_limit_s: float,
+def solve_milp(model: _Model, start: np.ndarray | None, *, backend: str, deadline: Deadline,
                seed: int) -> tuple[_Outcome, str | None]:
-    """Run the chosen backend; for ``auto`` also say why gurobipy was passed over (``None`` if it ran).
+    """Run the chosen backend until ``deadline``; for ``auto`` also say why gurobipy was passed over (``None``
+    if it ran). A refused Gurobi attempt spends its time from the same deadline, so HiGHS gets what is left.
 
     Raises
     ------
@@ -340,19 +359,17 @@ def solve_milp(model: _Model, start: np.ndarray | None, *, backend: str, time_li
     gurobipy.GurobiError : with ``backend="gurobi"``, whatever gurobipy raises (a licence too small, ...).
     """
     if backend == "highs":
-        return _solve_highs(model, start, time_limit_s, seed), None
+        return _solve_highs(model, start, deadline.remaining_s(), seed), None
     if backend not in ("auto", "gurobi"):
         raise ValueError(f"unknown MILP backend {backend!r} (expected auto, gurobi or highs)")
     if backend == "gurobi":
-        return _solve_gurobi(model, start, time_limit_s, seed), None
+        return _solve_gurobi(model, start, deadline.remaining_s(), seed), None
+    if gurobipy is None:
+        return _solve_highs(model, start, deadline.remaining_s(), seed), "gurobipy is not installed"
     try:
-        import gurobipy
-    except ImportError:
-        return _solve_highs(model, start, time_limit_s, seed), "gurobipy is not installed"
-    try:
-        return _solve_gurobi(model, start, time_limit_s, seed), None
+        return _solve_gurobi(model, start, deadline.remaining_s(), seed), None
     except gurobipy.GurobiError as error:
-        return _solve_highs(model, start, time_limit_s, seed), f"gurobipy refused: {error}"
+        return _solve_highs(model, start, deadline.remaining_s(), seed), f"gurobipy refused: {error}"
 
 
 class OptimalSolver:
@@ -366,6 +383,12 @@ class OptimalSolver:
         if self.settings.backend not in ("auto", "gurobi", "highs"):
             raise ValueError(f"unknown MILP backend {self.settings.backend!r} (expected auto, gurobi or highs)")
         self.params = asdict(self.settings)
+
+    def warm_up(self) -> None:
+        """Compile the warm start's and the bound's kernels before the clock starts."""
+        tiny = warm_up_problem()
+        AuctionSolver().solve(tiny)
+        lower_bounds(tiny)
 
     def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
         """Solve to proven optimality, or return the best routes found when the budget ends.
@@ -389,7 +412,7 @@ class OptimalSolver:
                                         "dual_bound_m": bound_m, "gurobi_skipped": None,
                                         "warm_start": "auction" if use_start else None, "seed": seed})
         start = _start_vector(model, problem, heuristic) if use_start else None
-        outcome, skipped = solve_milp(model, start, backend=s.backend, time_limit_s=deadline.remaining_s(), seed=seed)
+        outcome, skipped = solve_milp(model, start, backend=s.backend, deadline=deadline, seed=seed)
         routes = _routes(model, outcome.values) if outcome.values is not None else heuristic
         info = {**self.params, "backend": outcome.backend, "status": outcome.status,
                 "dual_bound_m": max(outcome.dual_bound_m, model.col_lb[-1]), "gurobi_skipped": skipped,
