@@ -42,8 +42,8 @@ MARGIN = 0.08
 
 
 def solver_colours(solvers: list[str]) -> dict[str, tuple]:
-    """One colour per solver, in order, the same in every plot of a table."""
-    palette = plt.get_cmap("tab10").colors
+    """One colour per solver, in order, the same in every plot of a table (distinct up to 20 solvers)."""
+    palette = plt.get_cmap("tab10" if len(solvers) <= 10 else "tab20").colors
     return {name: palette[k % len(palette)] for k, name in enumerate(solvers)}
 
 
