@@ -5,7 +5,7 @@ tasks can be shorter than a task's direct legs, so ``max_j min_i (C_rt[i, j] + C
 there. Every bound here is computed over shortest-path closures instead, and each is a bound on the
 largest route of every solution that visits every task and keeps the limits of equation (2):
 
-* closure: ``D_t`` is the all-pairs shortest-path closure of ``C_t`` (Floyd-Warshall). In a route, the
+* closure: ``D_t`` is the all-pairs shortest-path closure of ``C_t`` (never formed, see below). In a route, the
   stretch from one task to a later one only passes through tasks, so it is at least their ``D_t`` entry;
   the stretch from robot ``i``'s depot to a task is at least ``out[i, j] = min_k C_rt[i, k] + D_t[k, j]``
   and the stretch back at least ``back[j, i] = min_k D_t[j, k] + C_tr[k, i]``. A robot that visits task
@@ -31,7 +31,7 @@ largest route of every solution that visits every task and keeps the limits of e
   feasible solution), the search runs again without it, so the bound stays finite and holds for every
   complete solution within ``max_tasks``; ``distance_limited`` then says so.
 
-Cost: one ``O(T^3)`` closure and two ``O(R T^2)`` min-plus products (numba), then ``O(log(R T))``
+Cost: ``out`` and ``back`` by one dense Dijkstra per depot and direction (``O(R T^2)``, numba), then ``O(log(R T))``
 maximum flows on graphs of ``R + T`` nodes and at most ``R T`` arcs.
 """
 
@@ -72,37 +72,32 @@ class LowerBounds:
 
 
 @njit(cache=True)
-def task_closure(C_t):
-    """All-pairs shortest paths over the tasks (Floyd-Warshall), zero diagonal, in metres."""
-    n = C_t.shape[0]
-    D = C_t.copy()
-    for j in range(n):
-        D[j, j] = 0.0
-    for k in range(n):
-        through = D[k].copy()  # row k does not change in step k; the copy lets the inner loop vectorise
-        for a in range(n):
-            via = D[a, k]
-            row = D[a]
-            for b in range(n):
-                length = via + through[b]
-                row[b] = length if length < row[b] else row[b]
-    return D
+def legs_through_tasks(start, C_t):
+    """``out[i, j] = min_k start[i, k] + D_t[k, j]``: shortest walks from each source to each task (metres).
 
-
-@njit(cache=True)
-def min_plus(A, B):
-    """``out[a, c] = min_b A[a, b] + B[b, c]``: a leg extended by a closure path."""
-    n, m = A.shape
-    p = B.shape[1]
-    out = np.full((n, p), np.inf)
-    for a in range(n):
-        row = out[a]
-        for b in range(m):
-            head = A[a, b]
-            tail = B[b]
-            for c in range(p):
-                length = head + tail[c]
-                row[c] = length if length < row[c] else row[c]
+    ``start[i, k]`` is source ``i``'s direct leg to task ``k`` and ``C_t`` the task-task costs; the walk may
+    pass through any tasks, so ``D_t`` (the closure of ``C_t``) is never formed: one dense Dijkstra per
+    source, ``O(T^2)`` each, instead of an ``O(T^3)`` Floyd-Warshall (non-negative costs).
+    """
+    n_sources, n = start.shape
+    out = np.empty((n_sources, n))
+    done = np.empty(n, dtype=np.bool_)
+    for i in range(n_sources):
+        dist = start[i].copy()
+        done[:] = False
+        for _ in range(n):
+            nearest, best = -1, np.inf
+            for j in range(n):
+                if not done[j] and dist[j] < best:
+                    nearest, best = j, dist[j]
+            if nearest < 0:
+                break  # the rest is unreachable
+            done[nearest] = True
+            row = C_t[nearest]
+            for j in range(n):
+                length = best + row[j]
+                dist[j] = length if length < dist[j] else dist[j]
+        out[i] = dist
     return out
 
 
@@ -127,11 +122,15 @@ class Closure:
 
 
 def closure(problem: Problem) -> Closure:
-    """The shortest-path closure of every robot's graph (its depot and the tasks)."""
-    D = task_closure(problem.C_t)
-    out = min_plus(problem.C_rt, D)
-    back = min_plus(D, problem.C_tr)
-    others = D.copy()  # diagonal set in place: no second T x T array for it
+    """The shortest-path closure of every robot's graph (its depot and the tasks).
+
+    ``out`` runs forwards from each depot, ``back`` backwards to each depot (the same search on the
+    transposed costs). The cheapest closure arc out of a task is its cheapest direct arc to another task:
+    a shortest walk to another task starts with one such arc and costs are non-negative.
+    """
+    out = legs_through_tasks(problem.C_rt, problem.C_t)
+    back = legs_through_tasks(np.ascontiguousarray(problem.C_tr.T), np.ascontiguousarray(problem.C_t.T)).T
+    others = problem.C_t.copy()
     np.fill_diagonal(others, np.inf)
     return Closure(out, back, out + back.T, others.min(axis=1), others.min(axis=0))
 

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 
 from mrtpp import registry
-from mrtpp.bounds import closure, lower_bound_m, lower_bounds, task_closure
+from mrtpp.bounds import closure, lower_bound_m, lower_bounds
 from mrtpp.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.problem import Problem, Solution, evaluate
@@ -20,14 +20,26 @@ def direct_legs_bound_m(problem: Problem) -> float:
     return float((problem.C_rt + problem.C_tr.T).min(axis=0).max())
 
 
-def test_task_closure_is_floyd_warshall():
-    rng = np.random.default_rng(3)
-    C = rng.uniform(0.0, 100.0, (9, 9))
-    D = C.copy()
+@pytest.mark.parametrize("seed", range(4))
+def test_closure_legs_match_floyd_warshall(seed):
+    rng = np.random.default_rng(seed)
+    R, T = 3, 9
+    C_t = rng.uniform(0.0, 100.0, (T, T)) * (rng.random((T, T)) < 0.6)  # zeros: ties and free arcs
+    C_t[rng.random((T, T)) < 0.2] = 1e5  # long arcs: some walks must go around
+    C_rt, C_tr = rng.uniform(0.0, 100.0, (R, T)), rng.uniform(0.0, 100.0, (T, R))
+    D = C_t.copy()
     np.fill_diagonal(D, 0.0)
-    for k in range(9):
+    for k in range(T):
         D = np.minimum(D, D[:, [k]] + D[[k], :])
-    assert np.allclose(task_closure(C), D)
+    problem = Problem.from_matrices("random", [[0, 0]] * R, [[1, 0]] * T, C_rt, C_t, C_tr, max_tasks=T,
+                                    max_distance=None)
+    legs = closure(problem)
+    out = (C_rt[:, :, None] + D[None, :, :]).min(axis=1)
+    back = (D[:, :, None] + C_tr[None, :, :]).min(axis=1)
+    off = D + np.diag(np.full(T, np.inf))
+    assert np.allclose(legs.out, out) and np.allclose(legs.back, back)
+    assert np.allclose(legs.round_trip, out + back.T)
+    assert np.allclose(legs.next_task, off.min(axis=1)) and np.allclose(legs.prev_task, off.min(axis=0))
 
 
 def test_round_trip_goes_through_other_tasks():
