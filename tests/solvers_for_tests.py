@@ -61,3 +61,20 @@ class ForgetfulSolver:
         routes = _round_robin(problem).routes
         routes[0] = routes[0][1:]
         return Solution(routes)
+
+
+class ColdCacheSolver:
+    """Its first warm-up on a machine is slow (a numba compile writing its disk cache); later ones are quick."""
+
+    name = "cold-cache"
+
+    def __init__(self, cache_file: str) -> None:
+        self.cache_file = cache_file
+
+    def warm_up(self):
+        if not os.path.exists(self.cache_file):
+            time.sleep(2.0)
+            open(self.cache_file, "w").close()
+
+    def solve(self, problem, *, time_limit, seed):
+        return _round_robin(problem)

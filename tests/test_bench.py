@@ -23,7 +23,7 @@ from tests.conftest import REPO
 
 TEST_SOLVERS = {name: f"tests.solvers_for_tests:{cls}" for name, cls in [
     ("sleepy", "SleepySolver"), ("slow", "SlowSolver"), ("segfault", "SegfaultSolver"),
-    ("raising", "RaisingSolver"), ("forgetful", "ForgetfulSolver")]}
+    ("raising", "RaisingSolver"), ("forgetful", "ForgetfulSolver"), ("cold-cache", "ColdCacheSolver")]}
 
 
 def small_config(solvers, **changes) -> BenchConfig:
@@ -165,6 +165,17 @@ def test_a_solve_past_its_limit_is_a_timeout_even_when_it_answered(tmp_path, tes
     assert sleepy["status"] == "timeout" and sleepy["solve_time_s"] == 0.2 and sleepy["max_distance_m"] == 30000.0
     assert sleepy["info"]["measured_solve_time_s"] >= 0.4 and "over the 0.2 s limit" in sleepy["error"]
     assert rows["auction"]["status"] == "ok"
+
+
+def test_kernels_are_compiled_before_the_first_timed_run(tmp_path, test_solvers):
+    # the first warm-up takes 2 s, past the 0.5 s limit plus grace: it must happen outside the runs
+    entry = SolverEntry("cold-cache", "cold-cache", {"cache_file": str(tmp_path / "kernels")})
+    config = small_config([entry], groups=(Group("g", ("T8R2",)),), trials=2, time_limit_s=0.5, grace_s=0.5,
+                          budget_s=0.1)
+    run_grid(config, tmp_path, LocalExecutor(1), workers=1)
+    with ResultsStore(tmp_path) as store:
+        rows = store.rows()
+    assert len(rows) == 2 and all(r["status"] in ("ok", "infeasible") for r in rows)  # routes came back in time
 
 
 @pytest.mark.parametrize("workers", [1, 2])

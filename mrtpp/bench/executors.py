@@ -14,17 +14,20 @@ from dataclasses import replace
 from multiprocessing.connection import wait
 from typing import Callable
 
-from mrtpp.bench.isolation import IsolatedSolve, SolveOutcome, solve_isolated
+from mrtpp.bench.isolation import IsolatedSolve, SolveOutcome, compile_kernels, solve_isolated
 from mrtpp.errors import InputError
 
 Done = Callable[[object, SolveOutcome], None]
+COMPILE_LIMIT_S = 900.0
+"""Longest a solver's first warm-up may take (seconds): a cold numba compile on a busy machine."""
 
 
 class LocalExecutor:
     """Up to ``workers`` solver child processes at a time on this machine, each under its own deadline.
 
     Every outcome records the most solves that ran at once during it (``concurrent_solves``): with more
-    than one, solvers shared the cores and memory bandwidth, and their times are inflated.
+    than one, solvers shared the cores and memory bandwidth, and their times are inflated. Before the
+    first run, every solver of the jobs is warmed up once (:func:`~mrtpp.bench.isolation.compile_kernels`).
     """
 
     scheduler = None  # cost matrices are built locally
@@ -36,6 +39,10 @@ class LocalExecutor:
 
     def run(self, jobs, config, done: Done) -> None:
         pending = deque(jobs)
+        solvers = {(job.entry.name, repr(sorted(job.settings.items()))): job.settings for job in pending}
+        if solvers:
+            compile_kernels([(name, settings) for (name, _), settings in solvers.items()],
+                            limit_s=COMPILE_LIMIT_S * len(solvers))
         running: dict[object, list] = {}
         try:
             while pending or running:

@@ -58,6 +58,35 @@ def solve_once(problem: Problem, solver: str, settings: dict, time_limit_s: floa
         return ("crashed", None, None, {}, message + "\n" + traceback.format_exc(limit=5))
 
 
+def _warm_child(solvers: list[tuple[str, dict]]) -> None:
+    os.setpgid(0, 0)
+    for solver, settings in solvers:
+        try:
+            warm_up = getattr(registry.task_solver(solver)(**settings), "warm_up", None)
+            if warm_up is not None:
+                warm_up()
+        except BaseException:  # noqa: BLE001 - a broken solver fails in its own recorded run instead
+            pass
+
+
+def compile_kernels(solvers: list[tuple[str, dict]], limit_s: float) -> None:
+    """Warm every solver up once in a throwaway child before any timed run (untimed, outside every limit).
+
+    A solver's first warm-up on a machine compiles its numba kernels into the on-disk cache (a minute for
+    ``auction-ls`` on an idle core, several on a busy one); each run's child then only loads them. Without
+    this the first run of each solver would spend its failure limit compiling. The child is killed after
+    ``limit_s``, with any helper process a warm-up started; what it did not finish, the runs' warm-ups do.
+    """
+    process = _FORK.Process(target=_warm_child, args=(solvers,))
+    process.start()
+    process.join(timeout=limit_s)
+    try:  # the child, if still busy, and any helper process a warm-up started (an LKH-3 session)
+        os.killpg(process.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        process.kill()
+    process.join(timeout=5)
+
+
 def _child(conn: Connection, problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> None:
     os.setpgid(0, 0)
     try:
