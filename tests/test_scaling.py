@@ -22,7 +22,7 @@ def study(tmp_path_factory):
     patch = pytest.MonkeyPatch()
     patch.setitem(registry.TASK_SOLVERS, "raising", "tests.solvers_for_tests:RaisingSolver")
     config = replace(load_config("scaling"), groups=(Group("", ("T10R2", "T16R3")),), time_limit_s=60.0,
-                     solvers=(SolverEntry("auction", "auction"), SolverEntry("cbba", "cbba"),
+                     solvers=(SolverEntry("auction", "auction"), SolverEntry("cbba-warped", "cbba-warped"),
                               SolverEntry("raising", "raising")))
     records = Records(folder / "scaling.jsonl")
     run_scaling(config, records, workers=1, cache_dir=folder / "cache")
@@ -33,7 +33,8 @@ def study(tmp_path_factory):
 def test_scenario_lists_the_sizes_and_the_solvers():
     config = scaling_config()
     assert config.groups[0].instances == ("T100R10", "T200R20", "T500R50", "T1000R100", "T2000R200", "T5000R500")
-    assert {"auction", "lrca", "cbba", "lkh3-minmax", "ortools-minmax"} <= {e.name for e in config.solvers}
+    names = {e.name for e in config.solvers}
+    assert {"auction", "auction-ls", "lrca", "cbba-warped", "lkh3-minmax", "ortools-minmax"} <= names
     assert (config.max_tasks, config.max_distance_m) == (15, 15000.0)
 
 
@@ -56,7 +57,7 @@ def test_a_failing_solver_is_skipped_at_the_larger_sizes(study):
     for spec in ("T10R2", "T16R3"):
         assert rows[(spec, "auction", "ovs")]["status"] == "ok"
         assert rows[(spec, "auction", "ovs")]["solve_peak_rss_mb"] > 0
-        assert (spec, "auction", "exact") in rows and (spec, "cbba", "exact") in rows
+        assert (spec, "auction", "exact") in rows and (spec, "cbba-warped", "exact") in rows
 
 
 def test_both_plans_are_evaluated_on_the_exact_lengths(study):

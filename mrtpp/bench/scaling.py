@@ -44,8 +44,9 @@ from mrtpp.scenario import derive_seed, draw_instance, parse_spec
 
 MATRIX_PLANNERS = ("ovs", "exact")
 """Every size's matrices are built and timed with both: the paper's planner and the optimum."""
-COMPARE_SOLVERS = ("auction", "cbba")
-"""Solvers run on both matrices: the proposed method and a consensus method that plans differently."""
+COMPARE_SOLVERS = ("auction", "cbba-warped")
+"""Solvers run on both matrices: the proposed method and a consensus method that plans differently (the
+converging CBBA: the paper profile's cycling would compare two timeouts)."""
 OPTIONAL_SOLVERS = ("auction-ls",)
 """Solvers added to the study when they are registered."""
 
