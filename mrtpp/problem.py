@@ -33,9 +33,10 @@ _SOLUTION_RECORDED_KEYS = ("solver", "problem", "distances", "max_distance", "to
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
-    array = np.ascontiguousarray(array)
-    array.flags.writeable = False
-    return array
+    """A read-only view of ``array`` (no copy of a contiguous float64 matrix: T5000's task matrix is 200 MB)."""
+    view = np.ascontiguousarray(array).view()
+    view.flags.writeable = False
+    return view
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +92,8 @@ class Problem:
         ----------
         name : problem name.
         robots, tasks : ``(R, 2)`` and ``(T, 2)`` points.
-        C_rt, C_t, C_tr : ``(R, T)``, ``(T, T)`` and ``(T, R)`` path lengths, finite and non-negative.
+        C_rt, C_t, C_tr : ``(R, T)``, ``(T, T)`` and ``(T, R)`` path lengths, finite and non-negative; float64
+            arrays are shared, not copied (read-only views), so leave them unchanged afterwards.
         max_tasks : a positive integer or one per robot.
         max_distance : a positive length, ``None`` / ``inf`` for no limit, or one per robot.
         discount : ``lambda`` in (0, 1).
@@ -260,7 +262,7 @@ def _numbers(value: Any) -> np.ndarray | None:
         return None
     if array.dtype.kind not in "iuf":
         return None
-    return array.astype(np.float64)
+    return array.astype(np.float64, copy=False)  # a float64 matrix is used as given, not copied
 
 
 def _points(value: Any, source: str, item: str, minimum: int) -> np.ndarray:
