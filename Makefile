@@ -29,7 +29,7 @@ perf-baseline: $(STAMP)
 	$(BIN)/mrtpp perf --out results/perf-baseline.json
 
 reproduce-table: $(STAMP)
-	$(BIN)/mrtpp reproduce table1
+	$(BIN)/mrtpp reproduce table1 --results results/table1
 
 clean-venv:
 	rm -rf $(VENV)
