@@ -298,7 +298,7 @@ def _executor(workers: Optional[int], scheduler: Optional[str], timing: bool = T
 
 
 def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], scheduler: Optional[str],
-              retry_failed: bool = False) -> None:
+              retry_failed: bool = False, retry_shared: bool = False) -> None:
     """Run a grid with progress bars, store rows, rebuild its report, print the end table and summary.
 
     Everything is validated before the store is opened, so a command that ends with exit 2 writes
@@ -314,11 +314,11 @@ def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], sched
         name = store.claim_grid(grid_name(config, defaults), config_to_dict(config), config.identity())
         if name != config.name:
             console.print(f"grid '{name}': settings differ from the scenario's defaults, so it has tables of its own")
-        _run_stored_grid(name, config, store, results_dir, executor, workers, retry_failed)
+        _run_stored_grid(name, config, store, results_dir, executor, workers, retry_failed, retry_shared)
 
 
 def _run_stored_grid(name: str, config, store, results_dir: Path, executor, workers: int,
-                     retry_failed: bool) -> None:
+                     retry_failed: bool, retry_shared: bool) -> None:
     """The run itself, on the open store this process coordinates, then the end table and summary."""
     from rich.table import Table
 
@@ -345,7 +345,7 @@ def _run_stored_grid(name: str, config, store, results_dir: Path, executor, work
 
         try:
             summary = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
-                               store=store, on_matrix=on_matrix, on_start=on_start, on_row=on_row)
+                               redo_shared=retry_shared, store=store, on_matrix=on_matrix, on_start=on_start, on_row=on_row)
         except KeyboardInterrupt:
             console.print("interrupted: every finished run is stored; run the same command again to resume")
             raise typer.Exit(130)
@@ -389,6 +389,8 @@ def bench(
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (store, tables, plots)."),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="Run the grid's stored timeouts and crashes "
                                       "again, replacing their rows (infeasible results are answers and stay)."),
+    retry_shared: bool = typer.Option(False, "--retry-shared", help="Run again, one at a time, the grid's stored runs "
+                                      "that ran beside another solve (inflated times), replacing their rows."),
 ) -> None:
     """Benchmark one instance spec; defaults from scenarios/bench.toml.
 
@@ -408,7 +410,7 @@ def bench(
                                   budget_s=budget_s, solvers=solver_entries(solvers) if solvers else None)
     if note:
         console.print(note)
-    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed)
+    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed, retry_shared)
 
 
 @app.command()
@@ -426,6 +428,8 @@ def reproduce(
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder."),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="Run the grid's stored timeouts and crashes "
                                       "again, replacing their rows."),
+    retry_shared: bool = typer.Option(False, "--retry-shared", help="Run again, one at a time, the grid's stored runs "
+                                      "that ran beside another solve (inflated times), replacing their rows."),
 ) -> None:
     """Reproduce a whole experiment (resumable: finished runs are never redone)."""
     if what == "anytime":
@@ -457,7 +461,7 @@ def reproduce(
     console.print(f"{config.name}: {pending} runs to do; estimated {likely_s / parallel / 3600:.1f} h of solving "
                   f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
                   f" on {where}, plus cost-matrix building")
-    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed)
+    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed, retry_shared)
 
 
 def _reproduce_anytime(workers: Optional[int], results_dir: Path) -> None:

@@ -155,3 +155,19 @@ def test_retry_failed_reruns_timeouts_and_crashes_only(tmp_path, monkeypatch):
     assert len(after) == 3
     assert after["flaky"]["status"] == "ok"
     assert after["forgetful"] == before["forgetful"] and after["auction"] == before["auction"]
+
+
+def test_retry_shared_reruns_the_runs_that_shared_the_machine(tmp_path, monkeypatch):
+    monkeypatch.setitem(registry.TASK_SOLVERS, "sleepy", "tests.solvers_for_tests:SleepySolver")
+    config = small_config(solvers=(SolverEntry("sleepy", "sleepy"), SolverEntry("auction", "auction")))
+    run_grid(config, tmp_path, LocalExecutor(2), workers=1)
+    with ResultsStore(tmp_path) as store:
+        before = store.rows()
+    assert {r["concurrent_solves"] for r in before} == {2}
+    assert run_grid(config, tmp_path, LocalExecutor(1), workers=1).runs == 0
+    summary = run_grid(config, tmp_path, LocalExecutor(1), workers=1, redo_shared=True)
+    assert summary.runs == len(before)
+    with ResultsStore(tmp_path) as store:
+        after = store.rows()
+    assert len(after) == len(before) and {r["concurrent_solves"] for r in after} == {1}
+    assert run_grid(config, tmp_path, LocalExecutor(1), workers=1, redo_shared=True).runs == 0

@@ -202,6 +202,7 @@ def run_grid(
     *,
     workers: int,
     redo_failed: bool = False,
+    redo_shared: bool = False,
     store: ResultsStore | None = None,
     on_matrix: Callable[[str, int, int, int], None] | None = None,
     on_start: Callable[[int], None] | None = None,
@@ -210,18 +211,19 @@ def run_grid(
     """Run every job of ``config`` that is not yet in ``<results_dir>/runs.sqlite``.
 
     ``executor`` is a :class:`mrtpp.bench.executors.LocalExecutor` or ``DaskExecutor``; ``redo_failed``
-    runs the stored timeouts and crashes again, replacing their rows; ``store`` is the caller's open store,
+    runs the stored timeouts and crashes again, replacing their rows, and ``redo_shared`` the stored runs that
+    shared the machine with another solve (their times are inflated); ``store`` is the caller's open store,
     opened under its :class:`~mrtpp.bench.store.CoordinatorLock` (else this call takes the lock and opens
     the store itself); ``on_start`` gets the number of pending runs, ``on_row`` every stored row as soon as
     it is committed.
     """
     if store is None:
         with CoordinatorLock(results_dir), ResultsStore(results_dir) as own:
-            return run_grid(config, results_dir, executor, workers=workers, redo_failed=redo_failed, store=own,
-                            on_matrix=on_matrix, on_start=on_start, on_row=on_row)
+            return run_grid(config, results_dir, executor, workers=workers, redo_failed=redo_failed,
+                            redo_shared=redo_shared, store=own, on_matrix=on_matrix, on_start=on_start, on_row=on_row)
     begin = time.perf_counter()
     results_dir = Path(results_dir)
-    done = store.done_keys(redo_failed=redo_failed)
+    done = store.done_keys(redo_failed=redo_failed, redo_shared=redo_shared)
     total = len({spec for g in config.groups for spec in g.instances}) * config.trials * len(config.solvers)
     jobs = pending_jobs(config, done, cache_dir=results_dir / "cache", workers=workers, on_matrix=on_matrix,
                         scheduler=getattr(executor, "scheduler", None))

@@ -187,13 +187,18 @@ class ResultsStore:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def done_keys(self, *, redo_failed: bool = False) -> set[tuple]:
-        """Keys of every stored run; with ``redo_failed``, without the timeouts and crashes."""
-        query = f"SELECT {', '.join(KEY)} FROM runs"
+    def done_keys(self, *, redo_failed: bool = False, redo_shared: bool = False) -> set[tuple]:
+        """Keys of every stored run; with ``redo_failed``, without the timeouts and crashes; with
+        ``redo_shared``, without the runs that ran beside another solve (``concurrent_solves`` above 1)."""
+        query, where, values = f"SELECT {', '.join(KEY)} FROM runs", [], []
         if redo_failed:
-            query += f" WHERE status NOT IN ({', '.join('?' for _ in FAILED_STATUSES)})"
-            return set(self._db.execute(query, FAILED_STATUSES))
-        return set(self._db.execute(query))
+            where.append(f"status NOT IN ({', '.join('?' for _ in FAILED_STATUSES)})")
+            values.extend(FAILED_STATUSES)
+        if redo_shared:
+            where.append("COALESCE(concurrent_solves, 1) <= 1")
+        if where:
+            query += " WHERE " + " AND ".join(where)
+        return set(self._db.execute(query, values))
 
     def add(self, row: dict) -> None:
         """Insert one finished run (replacing a stored run of the same key) and commit at once."""
