@@ -443,7 +443,7 @@ def reproduce(
         return
     from mrtpp.bench.config import load_config, validate_grid, with_overrides
     from mrtpp.bench.estimate import estimate_seconds
-    from mrtpp.bench.store import ResultsStore
+    from mrtpp.bench.store import FAILED_STATUSES, ResultsStore
 
     defaults = load_config(what)
     config, note = with_overrides(defaults, trials=trials, time_limit_s=time_limit_s, budget_s=budget_s)
@@ -455,7 +455,8 @@ def reproduce(
     if (results_dir / "runs.sqlite").exists():
         with ResultsStore(results_dir) as store:
             rows = store.rows()
-    likely_s, worst_s, pending = estimate_seconds(config, rows)
+    likely_s, worst_s, pending = estimate_seconds(config, rows, lambda row: (
+        retry_failed and row["status"] in FAILED_STATUSES) or (retry_shared and (row["concurrent_solves"] or 1) > 1))
     where = "the cluster's workers" if scheduler else f"{workers or TIMING_WORKERS} local worker(s)"
     parallel = 1 if scheduler else (workers or TIMING_WORKERS)
     console.print(f"{config.name}: {pending} runs to do; estimated {likely_s / parallel / 3600:.1f} h of solving "

@@ -153,6 +153,9 @@ def test_estimate_uses_stored_runs_then_budgets_then_limits(test_solvers):
     assert pending == 6 and worst == 6 * config.time_limit_s
     # auction: 0.5 s on T8R2, twice that on T16R2; ortools-minmax: its 1 s budget; sleepy: the 30 s limit
     assert likely == pytest.approx(0.5 + 1.0 + 2 * 1.0 + 2 * 30.0)
+    here = [{**stored[0], "trial": 0, "config_hash": config.config_hash(config.solvers[0]), "concurrent_solves": 2}]
+    assert estimate_seconds(config, here)[2] == 5
+    assert estimate_seconds(config, here, lambda row: row["concurrent_solves"] > 1)[2] == 6  # to run again
 
 
 def test_a_solve_past_its_limit_is_a_timeout_even_when_it_answered(tmp_path, test_solvers):

@@ -8,6 +8,8 @@ methods (a conservative guide: several of our implementations are much faster), 
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 from mrtpp import registry
@@ -28,9 +30,13 @@ _PAPER_TIME_S = {
 _PAPER_SOLVERS = ("ortools", "lkh3", "milp-lkh3", "cbba", "lrca", "auction")
 
 
-def estimate_seconds(config: BenchConfig, rows: list[dict]) -> tuple[float, float, int]:
-    """(likely, worst-case, number of runs) still to do in ``config``, in solver seconds."""
-    stored = {(r["instance"], r["trial"], r["solver"], r["config_hash"]) for r in rows}
+def estimate_seconds(config: BenchConfig, rows: list[dict],
+                     redo: Callable[[dict], bool] = lambda row: False) -> tuple[float, float, int]:
+    """(likely, worst-case, number of runs) still to do in ``config``, in solver seconds.
+
+    A stored row for which ``redo`` holds (``--retry-failed``, ``--retry-shared``) is to do again.
+    """
+    stored = {(r["instance"], r["trial"], r["solver"], r["config_hash"]) for r in rows if not redo(r)}
     seen: dict[tuple[str, str], list[float]] = {}
     for r in rows:
         if r["solve_time_s"] is not None:
