@@ -78,3 +78,17 @@ class ColdCacheSolver:
 
     def solve(self, problem, *, time_limit, seed):
         return _round_robin(problem)
+
+
+class RestlessSolver:
+    """Fast, but each call on the same problem returns other routes (a solver that is not deterministic)."""
+
+    name = "restless"
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def solve(self, problem, *, time_limit, seed):
+        self.calls += 1
+        routes = _round_robin(problem).routes
+        return Solution(routes[self.calls % len(routes):] + routes[:self.calls % len(routes)])

@@ -23,7 +23,7 @@ from tests.conftest import REPO
 
 TEST_SOLVERS = {name: f"tests.solvers_for_tests:{cls}" for name, cls in [
     ("sleepy", "SleepySolver"), ("slow", "SlowSolver"), ("segfault", "SegfaultSolver"),
-    ("raising", "RaisingSolver"), ("forgetful", "ForgetfulSolver"), ("cold-cache", "ColdCacheSolver")]}
+    ("raising", "RaisingSolver"), ("forgetful", "ForgetfulSolver"), ("cold-cache", "ColdCacheSolver"), ("restless", "RestlessSolver")]}
 
 
 def small_config(solvers, **changes) -> BenchConfig:
@@ -168,6 +168,20 @@ def test_a_solve_past_its_limit_is_a_timeout_even_when_it_answered(tmp_path, tes
     assert sleepy["status"] == "timeout" and sleepy["solve_time_s"] == 0.2 and sleepy["max_distance_m"] == 30000.0
     assert sleepy["info"]["measured_solve_time_s"] >= 0.4 and "over the 0.2 s limit" in sleepy["error"]
     assert rows["auction"]["status"] == "ok"
+
+
+def test_short_solves_are_timed_as_the_median_of_repeated_calls(test_solvers):
+    from mrtpp.bench.isolation import REPEAT_CALLS, solve_once
+    from mrtpp.bench.runner import pending_jobs
+
+    config = small_config([SolverEntry("auction", "auction")], groups=(Group("g", ("T8R2",)),), trials=1)
+    problem = pending_jobs(config, set(), cache_dir=None, workers=1)[0].problem
+    status, time_s, routes, info, _ = solve_once(problem, "auction", {}, 30.0, 0)
+    assert status == "returned" and info["timed_calls"] == REPEAT_CALLS and time_s <= 1.0
+    assert info["first_call_s"] > 0 and "timing" not in info
+    status, time_s, routes, info, _ = solve_once(problem, "restless", {}, 30.0, 0)
+    assert info["timed_calls"] == 1 and time_s == info["first_call_s"] and "other routes" in info["timing"]
+    assert routes == [[1, 3, 5, 7], [0, 2, 4, 6]]  # the first call's routes
 
 
 def test_kernels_are_compiled_before_the_first_timed_run(tmp_path, test_solvers):

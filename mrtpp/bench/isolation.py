@@ -1,8 +1,8 @@
 """Run one task solver in its own child process under a hard time limit.
 
 The child (forked, in its own process group so that a solver's own helper processes die with it) builds
-the solver, calls ``solve`` once, times that call alone with ``time.perf_counter`` and sends the routes
-back through a pipe. The parent never trusts anything else from the child: distances and feasibility are
+the solver, calls ``solve``, times that call alone with ``time.perf_counter`` (the median of a few calls
+when one takes under 0.1 s, see :func:`solve_once`) and sends the routes back through a pipe. The parent never trusts anything else from the child: distances and feasibility are
 computed later by :func:`mrtpp.problem.evaluate`.
 
 Outcomes: ``returned`` (routes came back), ``timeout`` (no answer by the limit plus the grace period: the
@@ -15,6 +15,7 @@ import multiprocessing
 import os
 import pickle
 import signal
+import statistics
 import subprocess
 import sys
 import time
@@ -27,6 +28,10 @@ from mrtpp.problem import Problem
 
 _FORK = multiprocessing.get_context("fork")
 _INTERPRETER_START_S = 30.0  # allowance for a fresh interpreter to import the solver and load its kernels
+REPEAT_BELOW_S = 0.1
+"""A solve call shorter than this (seconds) is timed again (:func:`solve_once`)."""
+REPEAT_CALLS = 7
+REPEAT_TOTAL_S = 1.0
 
 
 @dataclass
@@ -41,18 +46,41 @@ class SolveOutcome:
     concurrent_solves: int | None = None  # most solves running at once on this machine during this one
 
 
+def _timed_solve(instance, problem: Problem, time_limit_s: float, seed: int):
+    begin = time.perf_counter()
+    solution = instance.solve(problem, time_limit=time_limit_s, seed=seed)
+    return time.perf_counter() - begin, solution, [[int(task) for task in route] for route in solution.routes]
+
+
 def solve_once(problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> tuple:
-    """Build the solver, warm it up (untimed), time one ``solve``: ``(status, time, routes, info, error)``."""
+    """Build the solver, warm it up (untimed), time ``solve``: ``(status, time, routes, info, error)``.
+
+    A call shorter than :data:`REPEAT_BELOW_S` is a few milliseconds of numba code whose single timing
+    is dominated by the child's cold caches and first-touch page faults (up to 2x, more than the
+    differences between such solvers): it is called again, up to :data:`REPEAT_CALLS` calls in all within
+    :data:`REPEAT_TOTAL_S`, and the time is the median call (as ``mrtpp perf`` measures). The first call's
+    time is kept in ``info["first_call_s"]``; should a repeated call return other routes (the solver is
+    not deterministic), the first call alone counts. The routes are always the first call's.
+    """
     try:
         instance = registry.task_solver(solver)(**settings)
         warm_up = getattr(instance, "warm_up", None)
         if warm_up is not None:
             warm_up()
-        begin = time.perf_counter()
-        solution = instance.solve(problem, time_limit=time_limit_s, seed=seed)
-        solve_time_s = time.perf_counter() - begin
-        routes = [[int(task) for task in route] for route in solution.routes]
-        return ("returned", solve_time_s, routes, dict(solution.info), None)
+        first_s, solution, routes = _timed_solve(instance, problem, time_limit_s, seed)
+        info = dict(solution.info)
+        if first_s < REPEAT_BELOW_S:
+            times_s = [first_s]
+            while len(times_s) < REPEAT_CALLS and sum(times_s) < REPEAT_TOTAL_S:
+                again_s, _, again = _timed_solve(instance, problem, time_limit_s, seed)
+                if again != routes:
+                    times_s = [first_s]
+                    info["timing"] = "first call only: a repeated call returned other routes"
+                    break
+                times_s.append(again_s)
+            info.update(first_call_s=first_s, timed_calls=len(times_s))
+            return ("returned", statistics.median(times_s), routes, info, None)
+        return ("returned", first_s, routes, info, None)
     except BaseException as err:  # noqa: BLE001 - every failure of a solver is a recorded crash
         message = f"{type(err).__name__}: {err}".strip()
         return ("crashed", None, None, {}, message + "\n" + traceback.format_exc(limit=5))
