@@ -137,6 +137,30 @@ def test_a_second_coordinator_is_refused_and_writes_nothing(tmp_path):
         pass  # released with the first one
 
 
+def test_a_forked_solver_does_not_keep_the_coordinator_lock(tmp_path):
+    import multiprocessing
+    import time
+
+    context = multiprocessing.get_context("fork")
+    started = context.Event()
+
+    def solve():
+        started.set()
+        time.sleep(30)
+
+    lock = CoordinatorLock(tmp_path).__enter__()
+    solver = context.Process(target=solve)
+    solver.start()
+    assert started.wait(30)
+    try:
+        lock.__exit__(None, None, None)  # as when the coordinator dies with a solve still running
+        with CoordinatorLock(tmp_path):  # the next run starts at once
+            pass
+    finally:
+        solver.kill()
+        solver.join()
+
+
 def test_retry_failed_reruns_timeouts_and_crashes_only(tmp_path, monkeypatch):
     monkeypatch.setitem(registry.TASK_SOLVERS, "flaky", "tests.solvers_for_tests:RaisingSolver")
     monkeypatch.setitem(registry.TASK_SOLVERS, "forgetful", "tests.solvers_for_tests:ForgetfulSolver")

@@ -76,11 +76,25 @@ def _connect(path: Path) -> tuple[sqlite3.Connection, int, set[str]]:
     return db, version, tables
 
 
+_HELD_LOCKS: list = []
+"""Lock files this process holds; a forked child (a solver) closes its copies at once."""
+
+
+def _close_inherited_locks() -> None:
+    while _HELD_LOCKS:
+        _HELD_LOCKS.pop().close()
+
+
+os.register_at_fork(after_in_child=_close_inherited_locks)
+
+
 class CoordinatorLock:
     """The exclusive right to write ``<results>/runs.sqlite``: a ``flock`` on ``runs.sqlite.lock``.
 
     Held while the context is open; the kernel releases it if the process dies, so a killed run never
-    leaves a stale lock. The file names the holder's process id for the refusal message.
+    leaves a stale lock. Forked solver processes do not keep it: an ``flock`` belongs to the open file,
+    which a fork shares, so a solver still running after its coordinator was killed would otherwise hold
+    the lock until it ends. The file names the holder's process id for the refusal message.
 
     Raises
     ------
@@ -108,9 +122,11 @@ class CoordinatorLock:
         handle.write(f"pid {os.getpid()}")
         handle.flush()
         self._handle = handle
+        _HELD_LOCKS.append(handle)
         return self
 
     def __exit__(self, *exc) -> None:
+        _HELD_LOCKS.remove(self._handle)
         self._handle.close()
         self._handle = None
 
