@@ -130,16 +130,37 @@ def builder_times(records: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values(["tasks", "planner"]).reset_index(drop=True)
 
 
-def scaling_figure(table: pd.DataFrame, builds: pd.DataFrame, title: str = "") -> Figure:
-    """Log-log solve time against tasks per solver, matrix builds dashed; exponents in the legend."""
+def budgeted_solvers(solvers, budget_s: float | None) -> dict[str, float]:
+    """The anytime solvers among ``solvers`` (their time is the search budget, not a growth), with it."""
+    from mrtpp import registry
+
+    if budget_s is None:
+        return {}
+    return {name: budget_s for name in solvers
+            if name in registry.TASK_SOLVERS and getattr(registry.task_solver(name), "anytime", False)}
+
+
+def scaling_figure(table: pd.DataFrame, builds: pd.DataFrame, title: str = "",
+                   budgets: dict[str, float] | None = None) -> Figure:
+    """Log-log solve time against tasks per solver, matrix builds dashed; exponents in the legend.
+
+    ``budgets``: the anytime solvers and their search budget (s), labelled as such: their time is the
+    budget until the set-up outgrows it, so a fitted exponent would say nothing about the method.
+    """
+    budgets = budgets or {}
     fig, ax = plt.subplots(figsize=(8, 5.5))
     slopes = exponents(table)
     for solver, part in table.groupby("solver", sort=False):
         ok = part[part["status"] == "ok"]
         failed = part[part["status"].isin(["timeout", "crashed", "infeasible"])]
-        line, = ax.plot(ok["tasks"], ok["time_s_mean"], marker="o",
-                        label=f"{solver}: time ~ T^{slopes[solver]:.2f}" if math.isfinite(slopes[solver])
-                        else solver)
+        if solver in budgets:
+            label = f"{solver}: {budgets[solver]:g} s search budget"
+        elif math.isfinite(slopes[solver]):
+            label = f"{solver}: time ~ T^{slopes[solver]:.2f}"
+        else:
+            label = solver
+        line, = ax.plot(ok["tasks"], ok["time_s_mean"], marker="o", label=label,
+                        linestyle=":" if solver in budgets else "-")
         if not failed.empty:
             ax.scatter(failed["tasks"], failed["time_s_mean"], marker="X", s=70, color=line.get_color(),
                        zorder=3)
@@ -196,7 +217,8 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
                             comparison_table(solves).assign(draws="scaling")], ignore_index=True)
     written = []
     table.to_csv(results_dir / "scaling.csv", index=False)
-    fig = scaling_figure(table, builds)
+    fig = scaling_figure(table, builds, budgets=budgeted_solvers(table["solver"].unique(),
+                                                                 provenance.get("budget_s")))
     fig.savefig(results_dir / "scaling.png", dpi=150)
     plt.close(fig)
     comparison.to_csv(results_dir / "matrices-ovs-vs-exact.csv", index=False)
@@ -204,14 +226,16 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
     machine = provenance.get("machine", {})
     origin = (f"Command: `{command}`. Machine: {machine.get('processor')}, {machine.get('cpus')} cores, "
               f"{machine.get('system')} {machine.get('machine')}, Python {provenance.get('versions', {}).get('python')}"
-              f"; shared with other engineers' jobs while it ran (timings are inflated by an unknown factor). "
-              f"One draw (trial 0) per size; failure limit {provenance.get('time_limit_s'):g} s, anytime budget "
+              f". One draw (trial 0) per size; failure limit {provenance.get('time_limit_s'):g} s, anytime budget "
               f"{provenance.get('budget_s'):g} s, one solve at a time, matrices with {provenance.get('workers')} "
               f"worker process(es).")
     slopes = exponents(table)
     handled = largest_handled(table)
-    summary = pd.DataFrame([{"solver": solver, "growth_exponent": slopes.get(solver, math.nan),
-                             "largest_ok": handled.get(solver, "")} for solver in table["solver"].unique()])
+    budgets = budgeted_solvers(table["solver"].unique(), provenance.get("budget_s"))
+    summary = pd.DataFrame([{"solver": solver,
+                             "growth_exponent": math.nan if solver in budgets else slopes.get(solver, math.nan),
+                             "search_budget_s": budgets.get(solver, math.nan), "largest_ok": handled.get(solver, "")}
+                            for solver in table["solver"].unique()])
     shown = table.drop(columns=SIZE_COLUMNS)
     text = "\n\n".join([
         "# Scaling study: T100R10 to T5000R500 on the large map", origin, *notes,
@@ -221,9 +245,9 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
         "Gaps in %: to the lower bound (`mrtpp.bounds.lower_bound_m`) and to the best known (the least feasible "
         "largest route of this study for the draw). A solver whose run is not ok is not run at larger sizes "
         "(`skipped`). Solve peak: peak resident memory of the solver's process, which starts as a fork of the "
-        "coordinator and so includes what the coordinator held then (`coordinator_rss_mb`, recorded from the "
-        "T2000R200 OVS solves on; the T2000R200 and T5000R500 exact-matrix solves were forked from a "
-        "coordinator holding both sizes' problems).",
+        "coordinator and so includes what the coordinator held then (`coordinator_rss_mb`). An anytime solver "
+        "(a search budget in the growth table) takes its budget until its set-up outgrows it: no growth "
+        "exponent is fitted to it.",
         "## Growth of the solve time (least-squares slope over the ok sizes)\n\n" + markdown(summary, {"growth_exponent": 2}),
         "## Matrix builds\n\n" + markdown(builds, {"build_time_s": 2, "wall_s": 2, "pairs_per_s": 0,
                                                        "matrices_mb": 1, "baseline_rss_mb": 0, "peak_rss_mb": 0,
