@@ -345,7 +345,8 @@ def _run_stored_grid(name: str, config, store, results_dir: Path, executor, work
 
         try:
             summary = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
-                               redo_shared=retry_shared, store=store, on_matrix=on_matrix, on_start=on_start, on_row=on_row)
+                               redo_shared=retry_shared, store=store, on_matrix=on_matrix, on_start=on_start,
+                               on_row=on_row)
         except KeyboardInterrupt:
             console.print("interrupted: every finished run is stored; run the same command again to resume")
             raise typer.Exit(130)

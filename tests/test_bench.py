@@ -23,7 +23,8 @@ from tests.conftest import REPO
 
 TEST_SOLVERS = {name: f"tests.solvers_for_tests:{cls}" for name, cls in [
     ("sleepy", "SleepySolver"), ("slow", "SlowSolver"), ("segfault", "SegfaultSolver"),
-    ("raising", "RaisingSolver"), ("forgetful", "ForgetfulSolver"), ("cold-cache", "ColdCacheSolver"), ("restless", "RestlessSolver")]}
+    ("raising", "RaisingSolver"), ("forgetful", "ForgetfulSolver"), ("cold-cache", "ColdCacheSolver"),
+    ("restless", "RestlessSolver")]}
 
 
 def small_config(solvers, **changes) -> BenchConfig:

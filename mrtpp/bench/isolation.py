@@ -2,8 +2,9 @@
 
 The child (forked, in its own process group so that a solver's own helper processes die with it) builds
 the solver, calls ``solve``, times that call alone with ``time.perf_counter`` (the median of a few calls
-when one takes under 0.1 s, see :func:`solve_once`) and sends the routes back through a pipe. The parent never trusts anything else from the child: distances and feasibility are
-computed later by :func:`mrtpp.problem.evaluate`.
+when one takes under 0.1 s, see :func:`solve_once`) and sends the routes back through a pipe. The parent
+never trusts anything else from the child: distances and feasibility are computed later by
+:func:`mrtpp.problem.evaluate`.
 
 Outcomes: ``returned`` (routes came back), ``timeout`` (no answer by the limit plus the grace period: the
 process group is killed), ``crashed`` (the child died or raised; the message is kept).

@@ -248,7 +248,8 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
         "coordinator and so includes what the coordinator held then (`coordinator_rss_mb`). An anytime solver "
         "(a search budget in the growth table) takes its budget until its set-up outgrows it: no growth "
         "exponent is fitted to it.",
-        "## Growth of the solve time (least-squares slope over the ok sizes)\n\n" + markdown(summary, {"growth_exponent": 2}),
+        "## Growth of the solve time (least-squares slope over the ok sizes)\n\n"
+        + markdown(summary, {"growth_exponent": 2}),
         "## Matrix builds\n\n" + markdown(builds, {"build_time_s": 2, "wall_s": 2, "pairs_per_s": 0,
                                                        "matrices_mb": 1, "baseline_rss_mb": 0, "peak_rss_mb": 0,
                                                        "traced_peak_mb": 0}),
