@@ -6,8 +6,10 @@ import csv
 import inspect
 import json
 import os
+import signal
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
@@ -317,6 +319,28 @@ def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], sched
         _run_stored_grid(name, config, store, results_dir, executor, workers, retry_failed, retry_shared)
 
 
+@contextmanager
+def _termination_as_interrupt():
+    """Make SIGTERM stop a run the way Ctrl-C does: the running solve is killed, the store closed cleanly.
+
+    A run started in the background (``nohup``, ``&``) ignores SIGINT, so ``kill PID`` is how it is
+    stopped; without this the store would be left with its write-ahead log and the solve's process
+    group running on. Forked solver processes inherit the handler and simply exit on SIGTERM.
+    """
+    coordinator = os.getpid()
+
+    def interrupt(signum, frame):
+        if os.getpid() != coordinator:
+            os._exit(128 + signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def _run_stored_grid(name: str, config, store, results_dir: Path, executor, workers: int,
                      retry_failed: bool, retry_shared: bool) -> None:
     """The run itself, on the open store this process coordinates, then the end table and summary."""
@@ -344,9 +368,10 @@ def _run_stored_grid(name: str, config, store, results_dir: Path, executor, work
                                                           f"{row['status']}")
 
         try:
-            summary = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
-                               redo_shared=retry_shared, store=store, on_matrix=on_matrix, on_start=on_start,
-                               on_row=on_row)
+            with _termination_as_interrupt():
+                summary = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
+                                   redo_shared=retry_shared, store=store, on_matrix=on_matrix, on_start=on_start,
+                                   on_row=on_row)
         except KeyboardInterrupt:
             console.print("interrupted: every finished run is stored; run the same command again to resume")
             raise typer.Exit(130)

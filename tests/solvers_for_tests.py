@@ -92,3 +92,15 @@ class RestlessSolver:
         self.calls += 1
         routes = _round_robin(problem).routes
         return Solution(routes[self.calls % len(routes):] + routes[:self.calls % len(routes)])
+
+
+class NappingSolver:
+    """Writes its process id to the file ``MRTPP_TEST_PID_FILE`` names, then sleeps far past any test."""
+
+    name = "napping"
+
+    def solve(self, problem, *, time_limit, seed):
+        with open(os.environ["MRTPP_TEST_PID_FILE"], "w") as out:
+            out.write(str(os.getpid()))
+        time.sleep(600.0)
+        return _round_robin(problem)

@@ -223,3 +223,49 @@ def test_mrtpp_solvers_plugs_in_a_solver(tmp_path):
     assert result.returncode == 0, result.stderr
     rows = list(csv.DictReader((tmp_path / "bench-T6R2.csv").open()))
     assert {r["solver"] for r in rows} == {"sleepy", "auction"}
+
+
+def _gone(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
+
+
+def test_sigterm_stops_a_background_run_cleanly(tmp_path):
+    """``kill PID`` (how a run under nohup is stopped) kills the solve, keeps finished runs, closes the store."""
+    import os
+    import signal
+    import sqlite3
+    import time
+
+    pid_file = tmp_path / "solver.pid"
+    env = {**os.environ, "MRTPP_SOLVERS": "napping=tests.solvers_for_tests:NappingSolver",
+           "MRTPP_TEST_PID_FILE": str(pid_file)}
+    results = tmp_path / "results"
+    run = subprocess.Popen([sys.executable, "-m", "mrtpp", "bench", "T6R2", "--trials", "1", "--solvers",
+                            "auction,napping", "--time-limit", "300", "--results", str(results)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO, env=env)
+    try:
+        for _ in range(1200):
+            if pid_file.exists() and pid_file.read_text():
+                break
+            assert run.poll() is None, run.communicate()
+            time.sleep(0.1)
+        solver_pid = int(pid_file.read_text())
+        run.send_signal(signal.SIGTERM)
+        _, stderr = run.communicate(timeout=60)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    assert run.returncode == 130, stderr
+    assert "interrupted: every finished run is stored" in stderr
+    deadline = time.monotonic() + 10
+    while not _gone(solver_pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _gone(solver_pid)
+    assert not (results / "runs.sqlite-wal").exists()
+    with sqlite3.connect(results / "runs.sqlite") as db:
+        stored = db.execute("select solver, status from runs").fetchall()
+    assert stored == [("auction", "ok")]
