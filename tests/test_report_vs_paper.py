@@ -102,6 +102,21 @@ def test_comparison_has_the_paper_numbers_and_the_ratio(paper):
     assert r.paper_group == ROBOTS
 
 
+def test_means_beyond_the_papers_std_are_flagged_and_listed(tmp_path, paper):
+    """Paper T500R50: auction 1.18 ± 0.11 s, lrca 2.13 ± 0.12 s; both 14.52 ± 1.34 km."""
+    table = pd.DataFrame([summary_row("T500R50", "auction", 0.59, 15.972),
+                          summary_row("T500R50", "lrca", 2.2, 14.0)], columns=COLUMNS)
+    compared = compare_table1(table, paper).set_index("solver")
+    assert (compared.loc["auction", "time_beyond_std"], compared.loc["auction", "dist_beyond_std"]) == (-1, 1)
+    assert (compared.loc["lrca", "time_beyond_std"], compared.loc["lrca", "dist_beyond_std"]) == (0, 0)
+    text = write_table1_vs_paper(table, tmp_path / "grid-vs-paper", "grid")[1].read_text()
+    assert ("- `auction`: time on 1 of 1 (0 above, 1 below): T500R50 (−590 ms); largest route on 1 of 1 "
+            "(1 above, 0 below): T500R50 (+1.45 km).") in text
+    assert "- `lrca`: time on 0 of 1; largest route on 0 of 1." in text
+    assert "| 0.59 ± 0 ▼ |" in text and "| 15.97 ± 0.00 ▲ |" in text
+    assert (compare_table1(as_our_table(paper), paper)[["time_beyond_std", "dist_beyond_std"]] == 0).all().all()
+
+
 def test_t200r50_matches_its_own_group_or_both(paper):
     same = compare_table1(pd.DataFrame([summary_row("T200R50", "lrca", 0.0041, 12.36)], columns=COLUMNS), paper)
     assert list(same["paper_group"]) == [ROBOTS] and same["time_ratio"].iloc[0] == pytest.approx(0.01)

@@ -2,9 +2,10 @@
 
 The paper's Table I (Section V-B) and Fig. 3 (Section V-A) are data files in ``scenarios/paper/``.
 For a task grid whose instances include Table I's, :func:`write_table1_vs_paper` writes
-``<grid>-vs-paper.csv`` (per instance and solver: the paper's time and largest route, ours, and the
-ratios ours / paper) and ``<grid>-vs-paper.md`` (the same, after the claims of Section V-B evaluated on
-our table, each marked **holds**, **does not hold** or *not checked*). :func:`write_paths_vs_paper`
+``<grid>-vs-paper.csv`` (per instance and solver: the paper's time and largest route, ours, the
+ratios ours / paper, and whether our mean lies beyond the paper's std) and ``<grid>-vs-paper.md`` (the
+same, after the claims of Section V-B evaluated on our table, each marked **holds**, **does not hold**
+or *not checked*, and per solver the instances beyond the paper's std). :func:`write_paths_vs_paper`
 does the same for the Fig. 3 summary of ``mrtpp reproduce paths`` (``paths-vs-paper.*``).
 
 Only what both sides have is compared: the instances (maps) and solvers (planners) of our run that the
@@ -61,7 +62,8 @@ SAME_KM = 1e-6
 
 TABLE1_VS_COLUMNS = ["group", "instance", "solver", "paper_group", "trials", "paper_time_s_mean",
                      "paper_time_s_std", "time_s_mean", "time_s_std", "time_ratio", "paper_dist_km_mean",
-                     "paper_dist_km_std", "dist_km_mean", "dist_km_std", "dist_ratio", "failures", "infeasible"]
+                     "paper_dist_km_std", "dist_km_mean", "dist_km_std", "dist_ratio", "time_beyond_std",
+                      "dist_beyond_std", "failures", "infeasible"]
 FIG3_VS_COLUMNS = ["env", "planner", "tests", "paper_time_ms_mean", "time_ms_mean", "time_ratio",
                    "paper_length_m_mean", "length_m_mean", "length_ratio", "failures"]
 
@@ -154,12 +156,20 @@ def _failures(row) -> int:
     return int(row.timeouts) + int(row.crashes)
 
 
+def _beyond(ours: float, paper_mean: float, paper_std: float) -> int:
+    """+1 / -1 when our mean is above / below the paper's by more than the paper's std, else 0."""
+    if not (np.isfinite(ours) and np.isfinite(paper_mean)) or abs(ours - paper_mean) <= paper_std:
+        return 0
+    return 1 if ours > paper_mean else -1
+
+
 def compare_table1(table: pd.DataFrame, paper: pd.DataFrame) -> pd.DataFrame:
     """Our summary (:func:`mrtpp.report.tables.summarise`) beside the paper's Table I.
 
     One row per our (group, instance, solver) and matching paper row (columns
-    :data:`TABLE1_VS_COLUMNS`); ``time_ratio`` and ``dist_ratio`` are ours / paper. Rows of ours the
-    paper lacks are left out.
+    :data:`TABLE1_VS_COLUMNS`); ``time_ratio`` and ``dist_ratio`` are ours / paper;
+    ``time_beyond_std`` and ``dist_beyond_std`` are +1 (-1) where our mean is above (below) the
+    paper's by more than the paper's std, else 0. Rows of ours the paper lacks are left out.
     """
     rows = []
     for r in table.itertuples():
@@ -174,6 +184,8 @@ def compare_table1(table: pd.DataFrame, paper: pd.DataFrame) -> pd.DataFrame:
                 "paper_dist_km_mean": p.dist_km_mean, "paper_dist_km_std": p.dist_km_std,
                 "dist_km_mean": r.dist_km_mean, "dist_km_std": r.dist_km_std,
                 "dist_ratio": r.dist_km_mean / p.dist_km_mean if p.dist_km_mean > 0 else np.nan,
+                "time_beyond_std": _beyond(r.time_s_mean, p.time_s_mean, p.time_s_std),
+                "dist_beyond_std": _beyond(r.dist_km_mean, p.dist_km_mean, p.dist_km_std),
                 "failures": _failures(r), "infeasible": int(r.infeasible),
             })
     return pd.DataFrame(rows, columns=TABLE1_VS_COLUMNS)
@@ -445,6 +457,39 @@ def _ratio(value: float) -> str:
     return f"{value:.2f}" if 0.1 <= value < 100 else f"{value:.2g}"
 
 
+_ARROW = {1: " ▲", -1: " ▼", 0: ""}
+
+
+def _beyond_std_lines(compared: pd.DataFrame) -> list[str]:
+    """One list item per solver: how many instances lie beyond the paper's std in time and in largest route."""
+    lines = []
+    for solver, part in compared.groupby("solver", sort=False):
+        parts = []
+        for column, paper_mean, ours, what, show in (
+                ("time_beyond_std", "paper_time_s_mean", "time_s_mean", "time", _seconds_signed),
+                ("dist_beyond_std", "paper_dist_km_mean", "dist_km_mean", "largest route", _km_signed)):
+            off = part[part[column] != 0]
+            above, below = int((off[column] > 0).sum()), int((off[column] < 0).sum())
+            head = f"{what} on {len(off)} of {len(part)}"
+            if off.empty:
+                parts.append(head)
+                continue
+            head += f" ({above} above, {below} below)"
+            listed = ", ".join(f"{r.instance} ({show(getattr(r, ours) - getattr(r, paper_mean))})"
+                               for r in off.itertuples())
+            parts.append(f"{head}: {listed}")
+        lines.append(f"- `{solver}`: " + "; ".join(parts) + ".")
+    return lines
+
+
+def _seconds_signed(value: float) -> str:
+    return ("+" if value >= 0 else "−") + _seconds(abs(value))
+
+
+def _km_signed(value: float) -> str:
+    return f"{value:+.2f} km".replace("-", "−")
+
+
 def table1_markdown(grid: str, table: pd.DataFrame, paper: pd.DataFrame) -> str:
     """The markdown of ``<grid>-vs-paper.md``: scope, claims, then one line per instance and solver."""
     compared = compare_table1(table, paper)
@@ -461,6 +506,10 @@ def table1_markdown(grid: str, table: pd.DataFrame, paper: pd.DataFrame) -> str:
                "other on our run, so they do not depend on the machine.", "", "## The paper's claims on this run",
              ""]
     lines += [claim.markdown() for claim in table1_claims(table, paper)]
+    lines += ["", "## Beyond the paper's standard deviation", "",
+              "Per solver, the instances where our mean differs from the paper's mean by more than the paper's "
+              "std (the difference, ours minus the paper's, in brackets).", ""]
+    lines += _beyond_std_lines(compared)
     lines += ["", "## Per instance and solver", "",
               "| Instance | Solver | Paper time [s] | Our time [s] | Time ratio | Paper largest route [km] "
               "| Our largest route [km] | Route ratio |", "|---|---|---|---|---|---|---|---|"]
@@ -468,11 +517,13 @@ def table1_markdown(grid: str, table: pd.DataFrame, paper: pd.DataFrame) -> str:
         label = r.instance if r.paper_group == r.group else f"{r.instance} (paper: {r.paper_group})"
         marks = (f" †{r.infeasible}" if r.infeasible else "") + (f" ⏱{r.failures}" if r.failures else "")
         lines.append(f"| {label} | {r.solver} | {r.paper_time_s_mean:.3g} ± {r.paper_time_s_std:.2g} | "
-                     f"{r.time_s_mean:.3g} ± {r.time_s_std:.2g} | {_ratio(r.time_ratio)} | "
-                     f"{r.paper_dist_km_mean:.2f} ± {r.paper_dist_km_std:.2f} | {r.dist_km_mean:.2f} ± "
-                     f"{r.dist_km_std:.2f}{marks} | {_ratio(r.dist_ratio)} |")
-    lines += ["", "†n: n of our runs infeasible; ⏱n: n of our runs timed out or crashed (scored as the limit and "
-                  "the penalty distance, the paper's rule).", ""]
+                     f"{r.time_s_mean:.3g} ± {r.time_s_std:.2g}{_ARROW[r.time_beyond_std]} | "
+                     f"{_ratio(r.time_ratio)} | {r.paper_dist_km_mean:.2f} ± {r.paper_dist_km_std:.2f} | "
+                     f"{r.dist_km_mean:.2f} ± {r.dist_km_std:.2f}{_ARROW[r.dist_beyond_std]}{marks} | "
+                     f"{_ratio(r.dist_ratio)} |")
+    lines += ["", "▲ / ▼: our mean above / below the paper's by more than the paper's std; †n: n of our runs "
+                  "infeasible; ⏱n: n of our runs timed out or crashed (scored as the limit and the penalty "
+                  "distance, the paper's rule).", ""]
     return "\n".join(lines)
 
 
