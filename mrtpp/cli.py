@@ -378,7 +378,7 @@ def _run_stored_grid(name: str, config, store, results_dir: Path, executor, work
     rows = store.rows()
     best = {key: entry.max_distance_m for key, entry in export(results_dir, store.best_known()).items()}
     written = build_report(name, config, rows, results_dir, best)
-    table = summarise(grid_rows(config, rows), [e.label for e in config.solvers], best_known_m=best)
+    table = summarise(grid_rows(config, rows), [e.label for e in config.solvers], config.group_instances(), best)
     view = Table(title=f"{name}: largest route and solve time (mean ± std over trials)")
     for column in ("instance", "solver", "n", "time (s)", "largest (km)", "LB (km)", "gap %", "BK (km)", "gap BK %",
                    "fail", "infeas"):

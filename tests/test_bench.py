@@ -93,11 +93,13 @@ def test_resume_after_sigkill_loses_nothing_and_repeats_nothing(tmp_path):
     stored_before = []
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
-        if database.exists():
-            with sqlite3.connect(database) as db:
+        try:
+            with sqlite3.connect(f"file:{database}?mode=ro", uri=True) as db:
                 stored_before = db.execute("SELECT instance, trial, solver, finished_at FROM runs").fetchall()
-            if len(stored_before) >= 3:
-                break
+        except sqlite3.OperationalError:  # the store is not there yet, or its table is being created
+            pass
+        if len(stored_before) >= 3:
+            break
         time.sleep(0.1)
     coordinator.send_signal(signal.SIGKILL)
     coordinator.wait()

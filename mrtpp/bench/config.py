@@ -75,6 +75,10 @@ class BenchConfig:
     discount: float = 0.95
     distance_unit_m: float = 1000.0
 
+    def group_instances(self) -> dict[str, list[str]]:
+        """Each group's name and its instances, in the order the grid lists them (the tables' row order)."""
+        return {group.name: list(group.instances) for group in self.groups}
+
     def solver_settings(self, entry: SolverEntry) -> dict:
         """Constructor settings of ``entry``, plus the search budget for solvers that take one."""
         settings = dict(entry.settings)

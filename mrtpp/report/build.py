@@ -62,8 +62,7 @@ def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: 
     """
     results_dir = Path(results_dir)
     mine = grid_rows(config, rows)
-    instances = [spec for group in config.groups for spec in group.instances]
-    table = summarise(mine, [entry.label for entry in config.solvers], instances, best_known_m)
+    table = summarise(mine, [entry.label for entry in config.solvers], config.group_instances(), best_known_m)
     written = list(write_tables(table, results_dir / name, provenance(config, mine)))
     if not table.empty:
         written.append(plot_groups(table, results_dir / f"{name}.png", name))

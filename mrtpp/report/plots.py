@@ -120,6 +120,14 @@ LABEL_OFFSETS = ((5, 4), (5, -12), (-5, 4), (-5, -12), (5, 14), (5, -22), (-5, 1
 """Where a label may go, in points from its point, tried in order until it overlaps no earlier label."""
 
 
+def _annotate(ax: Axes, x: float, y: float, text: str, colour, size: float, dx: float, dy: float):
+    """``text`` at ``(dx, dy)`` points from ``(x, y)``, on a pale backing so that grid and reference
+    lines under it do not cross the letters."""
+    return ax.annotate(text, (x, y), xytext=(dx, dy), textcoords="offset points", fontsize=size, color=colour,
+                       ha="left" if dx > 0 else "right",
+                       bbox={"boxstyle": "square,pad=0.1", "facecolor": "white", "alpha": 0.75, "linewidth": 0})
+
+
 def _place_labels(fig: Figure, labels: list[tuple]) -> None:
     """Write each ``(ax, x, y, text, colour, fontsize)`` label beside its point, at the first offset of
     :data:`LABEL_OFFSETS` where it stays inside its axes and overlaps no label placed before (the first
@@ -133,8 +141,7 @@ def _place_labels(fig: Figure, labels: list[tuple]) -> None:
     for ax, x, y, text, colour, size in labels:
         free = None
         for dx, dy in LABEL_OFFSETS:
-            label = ax.annotate(text, (x, y), xytext=(dx, dy), textcoords="offset points", fontsize=size,
-                                color=colour, ha="left" if dx > 0 else "right")
+            label = _annotate(ax, x, y, text, colour, size, dx, dy)
             box = label.get_window_extent(renderer)
             label.remove()
             frame = ax.get_window_extent(renderer)
@@ -143,8 +150,7 @@ def _place_labels(fig: Figure, labels: list[tuple]) -> None:
                 free = (dx, dy)
                 break
         dx, dy = free or LABEL_OFFSETS[0]
-        label = ax.annotate(text, (x, y), xytext=(dx, dy), textcoords="offset points", fontsize=size,
-                            color=colour, ha="left" if dx > 0 else "right")
+        label = _annotate(ax, x, y, text, colour, size, dx, dy)
         placed.append(label.get_window_extent(renderer))
 
 

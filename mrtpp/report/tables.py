@@ -30,9 +30,13 @@ def _spec_order(instance: str) -> tuple[int, int]:
 
 
 def summarise(rows: list[dict], solver_order: list[str] | None = None,
-              instance_order: list[str] | None = None, best_known_m: dict[str, float] | None = None) -> pd.DataFrame:
+              group_instances: dict[str, list[str]] | None = None,
+              best_known_m: dict[str, float] | None = None) -> pd.DataFrame:
     """One line per (group, instance, solver): means and standard deviations over the trials.
 
+    Rows come group by group, in each group instance by instance, in the order of ``group_instances``
+    (group name to its instances, as the grid lists them; an instance may sit in several groups, as
+    Table I's T200R50 does), else groups as first stored and instances by tasks, then robots.
     ``best_known_m`` maps a problem hash to its best-known largest route in metres.
     """
     if not rows:
@@ -60,10 +64,11 @@ def summarise(rows: list[dict], solver_order: list[str] | None = None,
         "infeasible": grouped["status"].apply(lambda s: int((s == "infeasible").sum())),
     }).reset_index().rename(columns={"grp": "group"})
     solvers = solver_order or list(dict.fromkeys(frame["solver"]))
-    instances = instance_order or sorted(set(frame["instance"]), key=_spec_order)
+    order = group_instances or {group: sorted(set(part), key=_spec_order)
+                                for group, part in frame.groupby("grp", sort=False)["instance"]}
     table["_s"] = table["solver"].map({name: k for k, name in enumerate(solvers)})
-    table["_i"] = table["instance"].map({name: k for k, name in enumerate(instances)})
-    table["_g"] = table["group"].map({name: k for k, name in enumerate(dict.fromkeys(frame["grp"]))})
+    table["_i"] = [order[g].index(i) for g, i in zip(table["group"], table["instance"])]
+    table["_g"] = table["group"].map({name: k for k, name in enumerate(order)})
     table = table.sort_values(["_g", "_i", "_s"]).drop(columns=["_s", "_i", "_g"])
     return table[COLUMNS].reset_index(drop=True)
 

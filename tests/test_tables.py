@@ -1,0 +1,35 @@
+"""Summary tables: row order follows the grid's groups, an instance in two groups sits in its place in each."""
+
+from mrtpp.bench.config import BenchConfig, Group, SolverEntry
+from mrtpp.report.build import grid_rows
+from mrtpp.report.tables import summarise
+
+FIXED_TASKS = ("T200R40", "T200R50", "T200R60", "T100R50")
+FIXED_ROBOTS = ("T150R50", "T200R50", "T250R50")
+
+
+def stored_row(instance: str, solver: str, config: BenchConfig) -> dict:
+    """A stored run as the store hands it back, with only what the summary reads."""
+    entry = next(e for e in config.solvers if e.label == solver)
+    return {"instance": instance, "trial": 0, "solver": solver, "config_hash": config.config_hash(entry),
+            "status": "ok", "solve_time_s": 1.0, "max_distance_m": 2000.0, "lower_bound_m": 1000.0,
+            "problem_hash": instance}
+
+
+def test_an_instance_in_two_groups_keeps_its_place_in_each():
+    config = BenchConfig(name="order", groups=(Group("tasks", FIXED_TASKS), Group("robots", FIXED_ROBOTS)),
+                         solvers=(SolverEntry("auction", "auction"), SolverEntry("lkh3", "lkh3")), trials=1)
+    stored = [stored_row(i, s, config) for i in reversed(FIXED_TASKS + FIXED_ROBOTS[::2]) for s in ("lkh3", "auction")]
+    table = summarise(grid_rows(config, stored), ["auction", "lkh3"], config.group_instances())
+    for group, instances in (("tasks", FIXED_TASKS), ("robots", FIXED_ROBOTS)):
+        part = table[table["group"] == group]
+        assert list(dict.fromkeys(part["instance"])) == list(instances)
+        assert list(part["solver"]) == ["auction", "lkh3"] * len(instances)
+    assert list(dict.fromkeys(table["group"])) == ["tasks", "robots"]
+
+
+def test_without_the_grid_instances_go_by_tasks_then_robots():
+    config = BenchConfig(name="order", groups=(Group("tasks", FIXED_TASKS),),
+                         solvers=(SolverEntry("auction", "auction"),), trials=1)
+    table = summarise(grid_rows(config, [stored_row(i, "auction", config) for i in FIXED_TASKS]))
+    assert list(table["instance"]) == ["T100R50", "T200R40", "T200R50", "T200R60"]
