@@ -26,6 +26,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.transforms import Bbox  # noqa: E402
 
 OK, FAILED, INFEASIBLE = "ok", "failed", "infeasible"
 """States of a summary row: every run answered feasibly; a run timed out or crashed; a run infeasible."""
@@ -125,19 +126,30 @@ def _annotate(ax: Axes, x: float, y: float, text: str, colour, size: float, dx: 
     lines under it do not cross the letters."""
     return ax.annotate(text, (x, y), xytext=(dx, dy), textcoords="offset points", fontsize=size, color=colour,
                        ha="left" if dx > 0 else "right",
-                       bbox={"boxstyle": "square,pad=0.1", "facecolor": "white", "alpha": 0.75, "linewidth": 0})
+                       bbox={"boxstyle": "square,pad=0.1", "facecolor": "white", "alpha": 0.9, "linewidth": 0})
+
+
+POINT_HALF_PT = 3.5
+"""Half the side of the square a labelled point keeps free of labels, in points (a default marker's radius is 3)."""
+
+
+def _point_box(ax: Axes, x: float, y: float) -> Bbox:
+    """The display-space square around data point ``(x, y)`` that no label may cover."""
+    cx, cy = ax.transData.transform((x, y))
+    half = POINT_HALF_PT * ax.figure.dpi / 72.0
+    return Bbox.from_extents(cx - half, cy - half, cx + half, cy + half)
 
 
 def _place_labels(fig: Figure, labels: list[tuple]) -> None:
     """Write each ``(ax, x, y, text, colour, fontsize)`` label beside its point, at the first offset of
-    :data:`LABEL_OFFSETS` where it stays inside its axes and overlaps no label placed before (the first
-    one when none is free).
+    :data:`LABEL_OFFSETS` where it stays inside its axes and overlaps no labelled point and no label placed
+    before (the first one when none is free).
 
     The figure's layout is computed first (without rendering), so that every label's extent is final.
     """
     fig.draw_without_rendering()
     renderer = fig.canvas.get_renderer()
-    placed = []
+    placed = [_point_box(ax, x, y) for ax, x, y, *_ in labels]
     for ax, x, y, text, colour, size in labels:
         free = None
         for dx, dy in LABEL_OFFSETS:
