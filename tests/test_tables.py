@@ -2,7 +2,7 @@
 
 from mrtpp.bench.config import BenchConfig, Group, SolverEntry
 from mrtpp.report.build import grid_rows
-from mrtpp.report.tables import summarise
+from mrtpp.report.tables import overall, overall_markdown, summarise
 
 FIXED_TASKS = ("T200R40", "T200R50", "T200R60", "T100R50")
 FIXED_ROBOTS = ("T150R50", "T200R50", "T250R50")
@@ -33,3 +33,26 @@ def test_without_the_grid_instances_go_by_tasks_then_robots():
                          solvers=(SolverEntry("auction", "auction"),), trials=1)
     table = summarise(grid_rows(config, [stored_row(i, "auction", config) for i in FIXED_TASKS]))
     assert list(table["instance"]) == ["T100R50", "T200R40", "T200R50", "T200R60"]
+
+
+def test_the_overall_line_counts_an_instance_in_two_groups_once():
+    config = BenchConfig(name="overall", groups=(Group("tasks", ("T200R40", "T200R50")), Group("robots", ("T200R50",))),
+                         solvers=(SolverEntry("auction", "auction"), SolverEntry("lkh3", "lkh3")), trials=1)
+    stored = []
+    for instance, auction_s, lkh3_m in (("T200R40", 1.0, 3000.0), ("T200R50", 3.0, 5000.0)):
+        stored.append({**stored_row(instance, "auction", config), "solve_time_s": auction_s})
+        stored.append({**stored_row(instance, "lkh3", config), "max_distance_m": lkh3_m, "status": "infeasible"})
+    table = summarise(grid_rows(config, stored), ["auction", "lkh3"], config.group_instances(),
+                      {"T200R40": 2000.0, "T200R50": 2000.0})
+    lines = overall(table).set_index("solver")
+    assert list(lines.index) == ["auction", "lkh3"]
+    assert lines.loc["auction", "instances"] == 2
+    assert lines.loc["auction", "time_s_median"] == 2.0
+    assert (lines.loc["auction", "time_s_min"], lines.loc["auction", "time_s_max"]) == (1.0, 3.0)
+    assert lines.loc["lkh3", "dist_km_mean"] == 4.0
+    assert lines.loc["lkh3", "infeasible"] == 2
+    assert lines.loc["lkh3", "gap_best_known_instances"] == 0
+    assert lines.loc["auction", "gap_best_known_pct_mean"] == 0.0
+    markdown = overall_markdown(overall(table))
+    assert "| auction | 2 (1 to 3) | **2.00** | **0.00** | **100.00** | 0 / 0 |" in markdown
+    assert "| lkh3 | **1** | 4.00 | – | 300.00 | 2 / 0 |" in markdown

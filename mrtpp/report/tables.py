@@ -137,8 +137,61 @@ def to_markdown(table: pd.DataFrame) -> str:
     gaps_legend = ("\nLB: the lower bound (valid on non-metric matrices); BK: the best-known solution, the least "
                    "feasible largest route stored for the same draws. Gaps are means over the trials; the gap to BK "
                    "leaves out infeasible runs.\n")
-    return ("\n".join(lines) + "\n" + legend + "\n" + "\n".join(gaps) + "\n" + gaps_legend + "\nOne line per "
+    return ("\n".join(lines) + "\n" + legend + "\n" + "\n".join(gaps) + "\n" + gaps_legend + "\nEvery "
+            "solver over all instances:\n\n" + overall_markdown(overall(table)) + "\nOne line per "
             "solver and instance:\n\n" + "\n".join(long) + "\n")
+
+
+def overall(table: pd.DataFrame) -> pd.DataFrame:
+    """One line per solver over every instance of ``table`` (an instance in two groups counts once).
+
+    The time is the median of the per-instance mean times with their least and greatest; the largest
+    route and both gaps are means over the instances (the gap to BK over the instances where it is
+    known, i.e. that have a run that is not infeasible); infeasible runs, timeouts and crashes are summed.
+    Lines come by mean largest route, least first.
+    """
+    once = table.drop_duplicates(["instance", "solver"])
+    grouped = once.groupby("solver", sort=False)
+    lines = pd.DataFrame({
+        "instances": grouped.size(),
+        "time_s_median": grouped["time_s_mean"].median(),
+        "time_s_min": grouped["time_s_mean"].min(),
+        "time_s_max": grouped["time_s_mean"].max(),
+        "dist_km_mean": grouped["dist_km_mean"].mean(),
+        "gap_best_known_pct_mean": grouped["gap_best_known_pct_mean"].mean(),
+        "gap_best_known_instances": grouped["gap_best_known_pct_mean"].count(),
+        "gap_pct_mean": grouped["gap_pct_mean"].mean(),
+        "infeasible": grouped["infeasible"].sum(),
+        "timeouts_crashes": grouped["timeouts"].sum() + grouped["crashes"].sum(),
+    }).reset_index()
+    return lines.sort_values("dist_km_mean", kind="stable").reset_index(drop=True)
+
+
+def overall_markdown(lines: pd.DataFrame) -> str:
+    """:func:`overall` as markdown; bold marks the least time, route and gaps."""
+    if lines.empty:
+        return ""
+    best = {column: lines[column].min() for column in
+            ("time_s_median", "dist_km_mean", "gap_best_known_pct_mean", "gap_pct_mean")}
+
+    def bold(text: str, column: str, value: float) -> str:
+        return f"**{text}**" if np.isclose(value, best[column]) else text
+
+    out = ["| Solver | Median time [s] (range) | Largest route [km] | Gap to BK [%] | Gap to LB [%] "
+           "| Infeasible / timeouts + crashes |", "|---|---|---|---|---|---|"]
+    for r in lines.itertuples():
+        time = bold(f"{r.time_s_median:.3g}", "time_s_median", r.time_s_median)
+        if not np.isclose(r.time_s_min, r.time_s_max):
+            time += f" ({r.time_s_min:.3g} to {r.time_s_max:.3g})"
+        gap_bk = bold(_number(r.gap_best_known_pct_mean, 2), "gap_best_known_pct_mean", r.gap_best_known_pct_mean)
+        if 0 < r.gap_best_known_instances < r.instances:
+            gap_bk += f" ({r.gap_best_known_instances} of {r.instances} instances)"
+        out.append(f"| {r.solver} | {time} | {bold(f'{r.dist_km_mean:.2f}', 'dist_km_mean', r.dist_km_mean)} | "
+                   f"{gap_bk} | {bold(f'{r.gap_pct_mean:.2f}', 'gap_pct_mean', r.gap_pct_mean)} | "
+                   f"{r.infeasible} / {r.timeouts_crashes} |")
+    return ("\n".join(out) + f"\n\nOver the {lines['instances'].max()} instances: median (least to greatest) of the "
+            "per-instance mean solve times; largest route and gaps are means over the instances (a gap to BK "
+            "only where some run is not infeasible); run counts are summed. Lines by largest route.\n")
 
 
 def write_tables(table: pd.DataFrame, stem: str | Path, footer: str = "") -> tuple[Path, Path]:
