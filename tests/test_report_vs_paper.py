@@ -126,6 +126,14 @@ def test_t200r50_matches_its_own_group_or_both(paper):
     assert sorted(bench["paper_dist_km_mean"]) == [12.33, 12.36]
 
 
+def test_an_instance_matched_in_both_paper_groups_is_listed_with_each_group(tmp_path, paper):
+    """Paper T200R50 lrca: 0.41 ± 0.02 s in Fixed Number of Tasks, 0.41 ± 0.01 s in Fixed Number of Robots."""
+    table = pd.DataFrame([summary_row("T200R50", "lrca", 0.01, 12.34, group="")], columns=COLUMNS)
+    text = write_table1_vs_paper(table, tmp_path / "bench-vs-paper", "bench")[1].read_text()
+    assert ("- `lrca`: time on 2 of 2 (0 above, 2 below): T200R50 in Fixed Number of Tasks (−400 ms), "
+            "T200R50 in Fixed Number of Robots (−400 ms); largest route on 0 of 2.") in text
+
+
 def test_vs_paper_files_only_for_grids_with_paper_instances(tmp_path, paper):
     table = pd.DataFrame([summary_row("T500R50", s, t, d) for s, t, d in
                           (("auction", 0.005, 14.0), ("lrca", 0.0095, 14.0), ("cbba", 1.2, 14.3))], columns=COLUMNS)

@@ -464,6 +464,7 @@ def _beyond_std_lines(compared: pd.DataFrame) -> list[str]:
     """One list item per solver: how many instances lie beyond the paper's std in time and in largest route."""
     lines = []
     for solver, part in compared.groupby("solver", sort=False):
+        twice = set(part["instance"][part["instance"].duplicated()])
         parts = []
         for column, paper_mean, ours, what, show in (
                 ("time_beyond_std", "paper_time_s_mean", "time_s_mean", "time", _seconds_signed),
@@ -475,11 +476,16 @@ def _beyond_std_lines(compared: pd.DataFrame) -> list[str]:
                 parts.append(head)
                 continue
             head += f" ({above} above, {below} below)"
-            listed = ", ".join(f"{r.instance} ({show(getattr(r, ours) - getattr(r, paper_mean))})"
+            listed = ", ".join(f"{_instance_label(r, twice)} ({show(getattr(r, ours) - getattr(r, paper_mean))})"
                                for r in off.itertuples())
             parts.append(f"{head}: {listed}")
         lines.append(f"- `{solver}`: " + "; ".join(parts) + ".")
     return lines
+
+
+def _instance_label(row, twice: set[str]) -> str:
+    """The instance's name, with the paper's group when Table I lists it in two (T200R50)."""
+    return f"{row.instance} in {row.paper_group}" if row.instance in twice else row.instance
 
 
 def _seconds_signed(value: float) -> str:
