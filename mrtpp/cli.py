@@ -710,7 +710,7 @@ def perf(
     """Measure solve and query times (medians, calibrated) and optionally check them against a baseline."""
     from rich.table import Table
 
-    from mrtpp.perf import check, load_perf, run_perf
+    from mrtpp.perf import check, confirm_slowdowns, load_perf, run_perf
 
     if inflation:
         _perf_inflation()
@@ -720,6 +720,11 @@ def perf(
     begin = time.perf_counter()
     with console.status("perf") as status:
         result = run_perf(quick, progress=lambda name: status.update(f"perf: {name}"))
+        if baseline is not None:
+            def remeasure(names: set[str]) -> dict:
+                out.print(f"perf: {', '.join(sorted(names))} slower than the baseline; measuring again")
+                return run_perf(quick, progress=lambda name: status.update(f"perf: {name} (again)"), only=names)
+            result = confirm_slowdowns(result, baseline, remeasure, tolerance)
     out_file.parent.mkdir(parents=True, exist_ok=True)
     out_file.write_text(json.dumps(result, indent=1))
     view = Table(title=f"mrtpp perf{' --quick' if quick else ''} ({time.perf_counter() - begin:.0f} s)")
@@ -728,7 +733,8 @@ def perf(
     for name, metric in result["metrics"].items():
         base = baseline["metrics"].get(name) if baseline else None
         view.add_row(name, f"{metric['raw']:.4g} {metric['unit']}", f"{metric['calibrated']:.4g}",
-                     str(metric["repetitions"]), f"{metric['spread_pct']:.1f}",
+                     f"{metric['repetitions']}{' (best of 2)' if metric.get('measurements') == 2 else ''}",
+                     f"{metric['spread_pct']:.1f}",
                      f"{base['raw']:.4g} {base['unit']}" if base else "",
                      f"{metric['calibrated'] / base['calibrated']:.2f}" if base else "")
     out.print(view)

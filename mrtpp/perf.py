@@ -5,7 +5,8 @@ the median time of a fixed calibration workload measured in the same process, in
 metrics (so a slow phase of the machine slows both). ``--check`` fails when a calibrated metric is more
 than ``tolerance`` worse than the baseline (metrics marked ``checked: false``, such as the harness
 overhead, whose time goes mostly to process start-up and disk writes, are reported only), or when a quality figure of a deterministic run changed: speed
-may drift, results must not.
+may drift, results must not. A metric found too slow is measured once more first, and the faster of the
+two measurements is checked.
 """
 
 from __future__ import annotations
@@ -93,9 +94,39 @@ def measure(metric: Metric, work: Callable[[], object], repetitions: int) -> Non
             metric.calibrations_s.append(calibration_s())
 
 
+def slower(current: dict, baseline: dict, tolerance: float = DEFAULT_TOLERANCE) -> list[str]:
+    """The checked metrics of ``current`` more than ``tolerance`` slower than ``baseline`` (calibrated)."""
+    names = []
+    for name, base in baseline.get("metrics", {}).items():
+        now = current.get("metrics", {}).get(name)
+        if base.get("checked", True) and now is not None and now["calibrated"] / base["calibrated"] > 1.0 + tolerance:
+            names.append(name)
+    return names
+
+
+def confirm_slowdowns(current: dict, baseline: dict, remeasure: Callable[[set[str]], dict],
+                      tolerance: float = DEFAULT_TOLERANCE) -> dict:
+    """``current`` with every metric :func:`slower` found measured once more, keeping the faster of the two.
+
+    A slow phase of a shared machine can outlast one metric's repetitions, calibration notwithstanding
+    (a 4 s matrix build measured 34% slow, then 8% fast, with no change in between); a real regression
+    is slow both times. ``remeasure(names)`` returns a :func:`run_perf` result for those metrics.
+    """
+    suspects = slower(current, baseline, tolerance)
+    if not suspects:
+        return current
+    again = remeasure(set(suspects))["metrics"]
+    metrics = dict(current["metrics"])
+    for name in suspects:
+        faster = min(metrics[name], again[name], key=lambda metric: metric["calibrated"])
+        metrics[name] = dict(faster, measurements=2)
+    return dict(current, metrics=metrics)
+
+
 def check(current: dict, baseline: dict, tolerance: float = DEFAULT_TOLERANCE) -> list[str]:
     """Every regression of ``current`` against ``baseline``, one line each (empty = pass)."""
     problems = []
+    too_slow = set(slower(current, baseline, tolerance))
     for name, base in baseline.get("metrics", {}).items():
         if not base.get("checked", True):
             continue
@@ -104,7 +135,7 @@ def check(current: dict, baseline: dict, tolerance: float = DEFAULT_TOLERANCE) -
             problems.append(f"{name}: missing from this run")
             continue
         ratio = now["calibrated"] / base["calibrated"]
-        if ratio > 1.0 + tolerance:
+        if name in too_slow:
             problems.append(f"{name}: {100 * (ratio - 1):.0f}% slower than the baseline after calibration "
                             f"({now['raw']:.4g} {now['unit']} now, {base['raw']:.4g} {base['unit']} then)")
     for name, base in baseline.get("quality", {}).items():
@@ -128,8 +159,8 @@ def load_perf(path: str | Path) -> dict:
     return data
 
 
-def run_perf(quick: bool, progress: Callable[[str], None] | None = None) -> dict:
-    """Measure every metric; ``quick`` uses fewer repetitions of the same workloads (about a minute)."""
+def run_perf(quick: bool, progress: Callable[[str], None] | None = None, only: set[str] | None = None) -> dict:
+    """Measure every metric (or those named in ``only``); ``quick`` uses fewer repetitions (about a minute)."""
     from mrtpp.bench.runner import machine, versions
     from mrtpp.perf_workloads import workloads
 
@@ -137,6 +168,8 @@ def run_perf(quick: bool, progress: Callable[[str], None] | None = None) -> dict
     metrics, quality = {}, {}
     _calibration_kernel(1000)
     for load in workloads():
+        if only is not None and load.name not in only:
+            continue
         say(load.name)
         load.prepare()
         metric = Metric(load.name, load.unit, per=load.per, checked=load.checked)

@@ -1,6 +1,6 @@
 """The regression check of `mrtpp perf` on synthetic numbers (the real workloads run in `make test`'s check)."""
 
-from mrtpp.perf import check
+from mrtpp.perf import check, confirm_slowdowns
 
 
 def _result(ms: float, largest_m: float = 12345.678) -> dict:
@@ -40,3 +40,27 @@ def test_metrics_reported_only_are_not_checked():
     slow = {"metrics": {"harness": {"raw": 50.0, "unit": "ms", "calibrated": 5.0, "checked": False}}, "quality": {}}
     fast = {"metrics": {"harness": {"raw": 10.0, "unit": "ms", "calibrated": 1.0, "checked": False}}, "quality": {}}
     assert check(slow, fast) == []
+
+
+def test_a_slowdown_measured_again_counts_only_if_it_shows_again():
+    asked = []
+
+    def remeasure(names, ms):
+        asked.append(names)
+        return _result(ms)
+
+    fleeting = confirm_slowdowns(_result(15.0), _result(10.0), lambda names: remeasure(names, 9.0))
+    assert asked == [{"auction_T200R20"}] and check(fleeting, _result(10.0)) == []
+    assert fleeting["metrics"]["auction_T200R20"]["raw"] == 9.0
+    assert fleeting["metrics"]["auction_T200R20"]["measurements"] == 2
+    lasting = confirm_slowdowns(_result(15.0), _result(10.0), lambda names: remeasure(names, 16.0))
+    problems = check(lasting, _result(10.0))
+    assert len(problems) == 1 and "50% slower" in problems[0]
+
+
+def test_nothing_is_measured_again_when_every_metric_is_within_tolerance():
+    def remeasure(names):
+        raise AssertionError(f"measured again: {names}")
+
+    current = _result(11.0)
+    assert confirm_slowdowns(current, _result(10.0), remeasure) is current
