@@ -101,24 +101,32 @@ def gap_limits(data: pd.DataFrame) -> tuple[float, float]:
 
 
 def _strip(ax: Axes, x, solvers, states, colours, notes) -> list[tuple]:
-    """Markers of failed and infeasible rows on a thin axis of their own; returns their notes as labels
-    for :func:`_place_labels` (empty notes are left out)."""
-    ax.set_ylim(0, 1)
+    """Markers of failed and infeasible rows on a thin axis of their own, one row per solver (so a note
+    always sits beside its own marker); returns the notes as labels for :func:`_place_labels` (empty
+    notes are left out)."""
+    rows = [solver for solver in colours if solver in set(solvers)]
+    ax.set_ylim(0, max(len(rows), 1))
     ax.set_yticks([])
     ax.set_facecolor("#f4f4f4")
     labels = []
-    for k, (xk, solver, state, note) in enumerate(zip(x, solvers, states, notes)):
-        y = 0.3 if k % 2 else 0.65
+    for xk, solver, state, note in zip(x, solvers, states, notes):
+        y = len(rows) - 0.5 - rows.index(solver)
         face = "none" if state == INFEASIBLE else colours[solver]
         ax.scatter([xk], [y], marker=MARKERS[state], s=45, facecolors=face, edgecolors=colours[solver],
                    linewidths=1.4, zorder=3)
         if note:
-            labels.append((ax, xk, y, note, colours[solver], 6.5))
+            labels.append((ax, xk, y, note, colours[solver], 6.5, STRIP_OFFSETS))
     return labels
 
 
 LABEL_OFFSETS = ((5, 4), (5, -12), (-5, 4), (-5, -12), (5, 14), (5, -22), (-5, 14), (-5, -22))
 """Where a label may go, in points from its point, tried in order until it overlaps no earlier label."""
+
+STRIP_OFFSETS = ((7, -2.5), (-7, -2.5))
+"""Where a strip note may go: level with its marker, right of it or else left (its row is its own)."""
+
+STRIP_ROW_HEIGHT = 0.3
+"""Height of one solver's row on a group figure's failure strip, in the height ratios of its panels (5 each)."""
 
 
 def _annotate(ax: Axes, x: float, y: float, text: str, colour, size: float, dx: float, dy: float):
@@ -141,18 +149,19 @@ def _point_box(ax: Axes, x: float, y: float) -> Bbox:
 
 
 def _place_labels(fig: Figure, labels: list[tuple]) -> None:
-    """Write each ``(ax, x, y, text, colour, fontsize)`` label beside its point, at the first offset of
-    :data:`LABEL_OFFSETS` where it stays inside its axes and overlaps no labelled point and no label placed
-    before (the first one when none is free).
+    """Write each ``(ax, x, y, text, colour, fontsize[, offsets])`` label beside its point, at the first of
+    its offsets (default :data:`LABEL_OFFSETS`) where it stays inside its axes and overlaps no labelled
+    point and no label placed before (the first one when none is free).
 
     The figure's layout is computed first (without rendering), so that every label's extent is final.
     """
     fig.draw_without_rendering()
     renderer = fig.canvas.get_renderer()
     placed = [_point_box(ax, x, y) for ax, x, y, *_ in labels]
-    for ax, x, y, text, colour, size in labels:
+    for ax, x, y, text, colour, size, *rest in labels:
+        offsets = rest[0] if rest else LABEL_OFFSETS
         free = None
-        for dx, dy in LABEL_OFFSETS:
+        for dx, dy in offsets:
             label = _annotate(ax, x, y, text, colour, size, dx, dy)
             box = label.get_window_extent(renderer)
             label.remove()
@@ -161,7 +170,7 @@ def _place_labels(fig: Figure, labels: list[tuple]) -> None:
             if inside and not any(box.overlaps(other) for other in placed):
                 free = (dx, dy)
                 break
-        dx, dy = free or LABEL_OFFSETS[0]
+        dx, dy = free or offsets[0]
         label = _annotate(ax, x, y, text, colour, size, dx, dy)
         placed.append(label.get_window_extent(renderer))
 
@@ -189,8 +198,12 @@ def groups_figure(table: pd.DataFrame, title: str = "") -> Figure:
     groups = list(dict.fromkeys(table["group"]))
     colours = solver_colours(list(dict.fromkeys(table["solver"])))
     widest = max(table.groupby("group", sort=False)["instance"].nunique())
-    fig = plt.figure(figsize=(min(4.0 + 0.9 * widest, 14.0) + 2.5, 7.5 * len(groups)), layout="constrained")
-    grid = fig.add_gridspec(3 * len(groups), 1, height_ratios=[5, 1, 5] * len(groups))
+    failing = table[run_state(table) != OK]
+    strip_rows = [max(failing.loc[failing["group"] == group, "solver"].nunique(), 1) for group in groups]
+    fig = plt.figure(figsize=(min(4.0 + 0.9 * widest, 14.0) + 2.5, sum(7.0 + 0.45 * n for n in strip_rows)),
+                     layout="constrained")
+    grid = fig.add_gridspec(3 * len(groups), 1,
+                            height_ratios=[r for n in strip_rows for r in (5, STRIP_ROW_HEIGHT * n, 5)])
     states, labels = set(), []
     for row, group in enumerate(groups):
         part = table[table["group"] == group]
