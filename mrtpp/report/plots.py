@@ -104,7 +104,8 @@ def _strip(ax: Axes, x, solvers, states, colours, notes) -> list[tuple]:
     """Markers of failed and infeasible rows on a thin axis of their own, one row per solver (so a note
     always sits beside its own marker); returns the notes as labels for :func:`_place_labels` (empty
     notes are left out)."""
-    rows = [solver for solver in colours if solver in set(solvers)]
+    present = set(solvers)
+    rows = [solver for solver in colours if solver in present]
     ax.set_ylim(0, max(len(rows), 1))
     ax.set_yticks([])
     ax.set_facecolor("#f4f4f4")
