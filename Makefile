@@ -17,16 +17,17 @@ bench: $(STAMP)
 	$(BIN)/mrtpp bench T200R50
 
 # Unit tests (pytest's exit code 5, "no tests collected", fails like any other), then the solve-time
-# regression check against the committed baseline.
+# regression check: the working tree timed beside the revision results/perf-baseline.json names.
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 	$(BIN)/mrtpp perf --quick --out results/perf-quick.json --check results/perf-baseline.json
 
 perf: $(STAMP)
-	$(BIN)/mrtpp perf --out results/perf.json
+	$(BIN)/mrtpp perf --out results/perf.json --check results/perf-baseline.json
 
+# After an intended change of speed or results, with the code committed: name HEAD as the baseline.
 perf-baseline: $(STAMP)
-	$(BIN)/mrtpp perf --out results/perf-baseline.json
+	$(BIN)/mrtpp perf --quick --save-baseline results/perf-baseline.json
 
 reproduce-table: $(STAMP)
 	$(BIN)/mrtpp reproduce table1 --results results/table1

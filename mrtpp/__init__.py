@@ -4,4 +4,14 @@ The paper's two contributions live in :mod:`mrtpp.planning.ovs` (Obstacle-Vertex
 and :mod:`mrtpp.auction` (memory-aware auction, Section IV-B); the baselines are in :mod:`baselines`.
 """
 
-__version__ = "0.1.0"
+
+def __getattr__(name: str):
+    """``mrtpp.__version__``: the installed package's version, whose one source is pyproject.toml."""
+    if name == "__version__":
+        from importlib import metadata
+
+        try:
+            return metadata.version("mrtpp")
+        except metadata.PackageNotFoundError:  # a source tree on sys.path without an install
+            return "0+unknown"
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

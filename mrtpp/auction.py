@@ -13,7 +13,7 @@ as an argument, so the LRCA baseline (``baselines/tasks/lrca.py``) runs the very
 O(|route|) marginal gain.
 
 ``compat="default"`` is the method done right; ``compat="reference"`` reproduces the authors' released
-implementation step by step (``docs/reference-behaviour.md``, section 3). They differ in:
+implementation step by step (``docs/reference-mode.md``, 'Auction'). They differ in:
 
 - bids: default bids are always fresh; reference robots whose choice was taken bid the stored, possibly
   stale score of their next candidate;
@@ -407,7 +407,7 @@ def _drop_candidate(robot, task, cand, cand_score, n_cand):
 @njit(_RUN_SIGNATURE, cache=True)
 def _run_reference(bid, C_rt, C_t, C_tr, robot_xy, task_xy, max_tasks, max_distance, discount, unit, routes,
                    n_route):
-    """The released auction loop, step by step (``docs/reference-behaviour.md`` section 3).
+    """The released auction loop, step by step (``docs/reference-mode.md``, 'Auction: reference mode').
 
     Besides each robot's own route, the released consensus keeps an ``assigned`` list per robot that
     every robot updates identically; the review reads it, and it can drift from the routes when the

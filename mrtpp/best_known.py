@@ -4,17 +4,29 @@ An instance is identified by the content of what decides its answers: the three 
 per-robot limits ``max_tasks`` and ``max_distance`` (:func:`problem_digest`), so two draws, two planners
 or two maps never mix, and the same problem reached another way (a fixture, another folder) matches.
 Every feasible run a benchmark stores is offered (:meth:`mrtpp.bench.store.ResultsStore.offer_best`);
-``mrtpp best-known improve`` spends long budgets on the strongest anytime solvers to lower them. The store
-keeps them; ``<results>/best-known.json`` (format ``mrtpp-best-known/1``) is their export, merged with
-what the file already held, and is what a fresh clone starts from. The gap of a run to its best-known is
-never negative: the best-known is the least feasible largest route of every stored run, its own included.
+``mrtpp best-known improve`` spends long budgets on the strongest anytime solvers to lower them. Each
+store keeps its own table as the record of what its runs found.
+
+There is one registry for every results folder, a ``mrtpp-best-known/1`` file (:func:`registry_path`):
+``--best-known FILE`` on the command line, else the environment variable ``MRTPP_BEST_KNOWN``, else
+``results/best-known.json`` under the current directory (the repository's committed registry when run
+from the checkout, like every other default path of the command line). Every command that stores runs or
+builds reports merges its store's table into it (:func:`offer_to_registry`) and takes the gaps from the
+merge, so two grids, or two results folders, over the same draw use the same best-known. The gap of a
+run to its best-known is never negative: the best-known is the least feasible largest route of every
+run offered, its own included.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import math
+import os
+from collections import Counter
+from collections.abc import Iterable
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -25,6 +37,8 @@ from mrtpp.problem import Problem
 
 BEST_KNOWN_FORMAT = "mrtpp-best-known/1"
 BEST_KNOWN_FILE = "best-known.json"
+REGISTRY_ENV = "MRTPP_BEST_KNOWN"
+DEFAULT_REGISTRY = Path("results") / BEST_KNOWN_FILE
 
 
 def problem_digest(problem: Problem) -> str:
@@ -118,10 +132,88 @@ def save_best_known(path: str | Path, table: dict[str, BestKnown]) -> Path:
     return path
 
 
-def export(results_dir: str | Path, stored: dict[str, BestKnown]) -> dict[str, BestKnown]:
-    """Merge ``stored`` (a store's best-known) into ``<results_dir>/best-known.json``; return the merge."""
-    path = Path(results_dir) / BEST_KNOWN_FILE
-    merged = merge(load_best_known(path), stored)
-    if merged:
-        save_best_known(path, merged)
+def registry_path(option: str | Path | None = None) -> Path:
+    """The best-known registry: ``option`` (``--best-known FILE``), else ``$MRTPP_BEST_KNOWN``, else
+    :data:`DEFAULT_REGISTRY` (``results/best-known.json`` under the current directory)."""
+    if option is not None and str(option) != "":
+        return Path(option)
+    return Path(os.environ.get(REGISTRY_ENV) or DEFAULT_REGISTRY)
+
+
+@contextmanager
+def _locked_folder(folder: Path):
+    """Hold an exclusive lock on ``folder`` (the registry's), so two commands never merge at once."""
+    handle = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(handle)
+
+
+def offer_to_registry(stored: dict[str, BestKnown], registry: str | Path | None = None) -> dict[str, BestKnown]:
+    """Merge ``stored`` (a store's best-known table) into the registry; return the merge.
+
+    The registry file (:func:`registry_path` of ``registry``) is rewritten only when the merge differs from
+    what it held, atomically and under a lock of its folder, so commands on other results folders may
+    offer at the same time.
+
+    Raises
+    ------
+    InputError
+        The registry is a folder, cannot be created, or is malformed (one line naming it).
+    """
+    path = registry_path(registry)
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder; the best-known registry is a file (--best-known FILE or "
+                         f"{REGISTRY_ENV})")
+    if not stored and not path.exists():
+        return {}  # nothing to offer and nothing held: no folder is created
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InputError(f"{path}: cannot create the best-known registry's folder ({err})") from None
+    with _locked_folder(path.parent):
+        held = load_best_known(path)
+        merged = merge(held, stored)
+        if merged and merged != held:
+            temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+            try:
+                save_best_known(temporary, merged)
+                os.replace(temporary, path)
+            except OSError as err:
+                raise InputError(f"{path}: cannot write the best-known registry ({err})") from None
+            finally:
+                temporary.unlink(missing_ok=True)
     return merged
+
+
+def solver_of(entry: BestKnown) -> str:
+    """The solver label of ``entry`` without its settings (``auction-ls {"budget_s": 10.0}`` -> ``auction-ls``)."""
+    return entry.solver.split(" ", 1)[0]
+
+
+def found_by(table: dict[str, BestKnown], keys: Iterable[str]) -> Counter:
+    """How many of the draws ``keys`` have their best-known in ``table`` from each solver label."""
+    return Counter(solver_of(table[key]) for key in set(keys) if key in table)
+
+
+def attribution_line(table: dict[str, BestKnown], keys: Iterable[str], what: str = "this grid's",
+                     reached: int | None = None) -> str:
+    """One sentence: who found the best-known solutions of the draws ``keys`` (most first).
+
+    ``reached`` is how many of them a run of the grid itself matches (said when given), e.g. ``Best-known
+    solutions of this grid's 170 draws: found by auction-ls 164, ortools-minmax 4, lkh3-minmax 2; 169
+    reached by a run of this grid.``
+    """
+    keys = set(keys)
+    counts = found_by(table, keys)
+    known = sum(counts.values())
+    text = f"Best-known solutions of {what} {len(keys)} draw{'' if len(keys) == 1 else 's'}: "
+    text += ("found by " + ", ".join(f"{name} {n}" for name, n in sorted(counts.items(), key=lambda i: (-i[1], i[0])))
+             if counts else "none known")
+    if counts and known < len(keys):
+        text += f"; none known for {len(keys) - known}"
+    if reached is not None and counts:
+        text += f"; {reached} reached by a run of this grid"
+    return text + "."

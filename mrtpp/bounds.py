@@ -1,6 +1,6 @@
 """Lower bounds on the largest route (the objective of equation (2)) that hold on any non-negative matrices.
 
-OVS cost matrices are neither symmetric nor metric (reference-behaviour section 2): a route through other
+OVS cost matrices are neither symmetric nor metric: a route through other
 tasks can be shorter than a task's direct legs, so ``max_j min_i (C_rt[i, j] + C_tr[j, i])`` is no bound
 there. Every bound here is computed over shortest-path closures instead, and each is a bound on the
 largest route of every solution that visits every task and keeps the limits of equation (2):

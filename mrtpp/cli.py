@@ -28,11 +28,38 @@ app.add_typer(maps_app, name="maps")
 app.add_typer(neural_astar_app, name="neural-astar")
 store_app = typer.Typer(no_args_is_help=True, help="The results store: convert one written by an earlier mrtpp.")
 app.add_typer(store_app, name="store")
-best_app = typer.Typer(no_args_is_help=True, help="Best-known solutions: improve them with long searches.")
+best_app = typer.Typer(no_args_is_help=True, help="Best-known solutions, one registry for every results folder: "
+                       "improve them with long searches, say who found them.")
 app.add_typer(best_app, name="best-known")
 console = Console(stderr=True, soft_wrap=True)
 TIMING_WORKERS = 1  # solves at a time in a timing grid unless --workers says otherwise
+BK_HELP = ("The best-known registry every results folder shares: read for the gaps, offered this store's "
+           "best-knowns (default: $MRTPP_BEST_KNOWN, else results/best-known.json under the current folder).")
 out = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160)
+
+
+def _print_version(value: bool) -> None:
+    """``--version`` / ``-V``: print ``mrtpp <version>`` (the installed package's, from pyproject.toml) and exit."""
+    if not value:
+        return
+    from importlib import metadata
+
+    try:
+        version = metadata.version("mrtpp")
+    except metadata.PackageNotFoundError:  # a source tree on sys.path without an install
+        import mrtpp
+
+        version = mrtpp.__version__
+    print(f"mrtpp {version}")
+    raise typer.Exit()
+
+
+@app.callback()
+def _app_options(
+    version: bool = typer.Option(False, "--version", "-V", callback=_print_version, is_eager=True,
+                                 help="Print the version and exit."),
+) -> None:
+    pass
 
 
 def main() -> None:
@@ -102,6 +129,19 @@ def maps_generate(
     pmap = generate_map(kind, seed)
     save_map(pmap, out_file)
     out.print(f"wrote {out_file}: {len(pmap.obstacles)} obstacles, {100 * covered_fraction(pmap):.1f}% covered")
+
+
+@maps_app.command("figure")
+def maps_figure(
+    out_png: Path = typer.Option(Path("results/maps.png"), "--out", help="PNG file to write."),
+    paper_maps: Optional[Path] = typer.Option(
+        None, "--paper-maps", help="Folder holding the paper's paper-{large,medium,small}-map.json (not "
+        "shipped with mrtpp), drawn above the built-in maps."),
+) -> None:
+    """Draw the built-in maps side by side, with the paper's three maps above them when --paper-maps is given."""
+    from mrtpp.report.mapplot import write_maps_figure
+
+    out.print(f"wrote {write_maps_figure(out_png, paper_maps)}")
 
 
 @app.command()
@@ -300,7 +340,7 @@ def _executor(workers: Optional[int], scheduler: Optional[str], timing: bool = T
 
 
 def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], scheduler: Optional[str],
-              retry_failed: bool = False, retry_shared: bool = False) -> None:
+              retry_failed: bool = False, retry_shared: bool = False, best_known_file: Optional[Path] = None) -> None:
     """Run a grid with progress bars, store rows, rebuild its report, print the end table and summary.
 
     Everything is validated before the store is opened, so a command that ends with exit 2 writes
@@ -316,7 +356,8 @@ def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], sched
         name = store.claim_grid(grid_name(config, defaults), config_to_dict(config), config.identity())
         if name != config.name:
             console.print(f"grid '{name}': settings differ from the scenario's defaults, so it has tables of its own")
-        _run_stored_grid(name, config, store, results_dir, executor, workers, retry_failed, retry_shared)
+        _run_stored_grid(name, config, store, results_dir, executor, workers, retry_failed, retry_shared,
+                         best_known_file)
 
 
 @contextmanager
@@ -342,12 +383,12 @@ def _termination_as_interrupt():
 
 
 def _run_stored_grid(name: str, config, store, results_dir: Path, executor, workers: int,
-                     retry_failed: bool, retry_shared: bool) -> None:
+                     retry_failed: bool, retry_shared: bool, best_known_file: Optional[Path] = None) -> None:
     """The run itself, on the open store this process coordinates, then the end table and summary."""
     from rich.table import Table
 
     from mrtpp.bench.runner import run_grid
-    from mrtpp.best_known import export
+    from mrtpp.best_known import offer_to_registry, registry_path
     from mrtpp.report.build import build_report, grid_rows
     from mrtpp.report.tables import summarise
 
@@ -376,8 +417,9 @@ def _run_stored_grid(name: str, config, store, results_dir: Path, executor, work
             console.print("interrupted: every finished run is stored; run the same command again to resume")
             raise typer.Exit(130)
     rows = store.rows()
-    best = {key: entry.max_distance_m for key, entry in export(results_dir, store.best_known()).items()}
-    written = build_report(name, config, rows, results_dir, best)
+    known = offer_to_registry(store.best_known(), best_known_file)
+    best = {key: entry.max_distance_m for key, entry in known.items()}
+    written = build_report(name, config, rows, results_dir, best_known=known)
     table = summarise(grid_rows(config, rows), [e.label for e in config.solvers], config.group_instances(), best)
     view = Table(title=f"{name}: largest route and solve time (mean ± std over trials)")
     for column in ("instance", "solver", "n", "time (s)", "largest (km)", "LB (km)", "gap %", "BK (km)", "gap BK %",
@@ -396,6 +438,7 @@ def _run_stored_grid(name: str, config, store, results_dir: Path, executor, work
     out.print(f"in the grid: {timeouts} timeouts (scored as the paper scores them), {crashes} crashes, "
               f"{infeasible} infeasible solutions")
     out.print(f"wall time: {summary.wall_time_s:.1f} s; wrote " + ", ".join(str(p) for p in written))
+    out.print(f"best-known solutions: {len(known)} in {registry_path(best_known_file)}")
     if crashes:
         raise typer.Exit(1)
 
@@ -417,8 +460,9 @@ def bench(
                                       "again, replacing their rows (infeasible results are answers and stay)."),
     retry_shared: bool = typer.Option(False, "--retry-shared", help="Run again, one at a time, the grid's stored runs "
                                       "that ran beside another solve (inflated times), replacing their rows."),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
 ) -> None:
-    """Benchmark one instance spec; defaults from scenarios/bench.toml.
+    """Benchmark one instance spec; defaults from mrtpp/scenarios/bench.toml.
 
     Other settings than the defaults (map, planner, limits, budget) make a grid of their own in the same
     results folder, named after what differs (``bench-T200R50-medium-limit60s``); trials and solvers
@@ -436,12 +480,13 @@ def bench(
                                   budget_s=budget_s, solvers=solver_entries(solvers) if solvers else None)
     if note:
         console.print(note)
-    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed, retry_shared)
+    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed, retry_shared, best_known_file)
 
 
 @app.command()
 def reproduce(
-    what: str = typer.Argument(..., help="table1 (Table I), paths (Fig. 3), or another scenarios/*.toml grid."),
+    what: str = typer.Argument(..., help="table1 (Table I), paths (Fig. 3), another grid of mrtpp/scenarios/ "
+                               "(e.g. smoke), or a scenario TOML file."),
     trials: Optional[int] = typer.Option(None, "--trials", help="Override the scenario's trials."),
     time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Override the failure limit (s)."),
     budget_s: Optional[float] = typer.Option(None, "--budget", help="Override the anytime search budget (s)."),
@@ -450,12 +495,14 @@ def reproduce(
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
     tests: Optional[int] = typer.Option(None, "--tests", help="paths: start/goal pairs per map (default 1000)."),
     maps: Optional[list[str]] = typer.Option(None, "--map", help="paths: ENV=MAP replaces a map, e.g. "
-                                             "large=../shared/data/paper-large-map.json (repeatable)."),
+                                             "large=path/to/paper-large-map.json (repeatable)."),
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder."),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="Run the grid's stored timeouts and crashes "
                                       "again, replacing their rows."),
     retry_shared: bool = typer.Option(False, "--retry-shared", help="Run again, one at a time, the grid's stored runs "
                                       "that ran beside another solve (inflated times), replacing their rows."),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP + " Grids "
+                                                   "only: anytime, scaling and paths keep their own references."),
 ) -> None:
     """Reproduce a whole experiment (resumable: finished runs are never redone)."""
     if what == "anytime":
@@ -488,11 +535,11 @@ def reproduce(
     console.print(f"{config.name}: {pending} runs to do; estimated {likely_s / parallel / 3600:.1f} h of solving "
                   f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
                   f" on {where}, plus cost-matrix building")
-    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed, retry_shared)
+    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed, retry_shared, best_known_file)
 
 
 def _reproduce_anytime(workers: Optional[int], results_dir: Path) -> None:
-    """Issue 17: quality against time of the anytime baselines, resumable through results/anytime.jsonl."""
+    """Quality against time of the anytime baselines, resumable through results/anytime.jsonl."""
     from mrtpp.bench.anytime import load_anytime, run_anytime, solve_records
     from mrtpp.bench.scaling import Records
     from mrtpp.report.anytime import write_anytime
@@ -514,7 +561,7 @@ def _reproduce_anytime(workers: Optional[int], results_dir: Path) -> None:
 
 def _reproduce_scaling(time_limit_s: Optional[float], budget_s: Optional[float], workers: Optional[int],
                        scheduler: Optional[str], results_dir: Path) -> None:
-    """Issue 15: the scaling study and the OVS-vs-exact comparison, resumable through results/scaling.jsonl."""
+    """The scaling study and the OVS-vs-exact comparison, resumable through results/scaling.jsonl."""
     from mrtpp.bench.scaling import Records, compare_on_table1, run_scaling, scaling_config, solve_records
     from mrtpp.report.scaling import write_scaling
 
@@ -572,23 +619,28 @@ def report(
     results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder with runs.sqlite."),
     verify: int = typer.Option(0, "--verify", metavar="N", help="Also rerun up to N stored deterministic runs "
                                "per grid and check they give the same routes (exit 1 if not)."),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
 ) -> None:
-    """Rebuild every table and plot from the results store, without rerunning anything; list its grids."""
+    """Rebuild every table and plot from the results store, without rerunning anything; list its grids.
+
+    The gaps to the best-known come from the registry (--best-known) merged with the store's own table,
+    and the merge is written back to the registry.
+    """
     from mrtpp.bench.config import config_from_dict
     from mrtpp.bench.store import ResultsStore
-    from mrtpp.best_known import export
+    from mrtpp.best_known import offer_to_registry, registry_path
     from mrtpp.report.build import build_report, grid_rows
 
     if not (results_dir / "runs.sqlite").exists():
         raise InputError(f"{results_dir}: no runs.sqlite here; run `mrtpp bench` first")
     with ResultsStore(results_dir) as store:
         grids, rows, stored_best = store.grids(), store.rows(), store.best_known()
-    best = {key: entry.max_distance_m for key, entry in export(results_dir, stored_best).items()}
-    out.print(f"{results_dir / 'runs.sqlite'}: {len(grids)} grid(s), {len(rows)} stored runs, {len(best)} best-known "
-              f"solutions ({results_dir / 'best-known.json'})")
+    known = offer_to_registry(stored_best, best_known_file)
+    out.print(f"{results_dir / 'runs.sqlite'}: {len(grids)} grid(s), {len(rows)} stored runs; {len(stored_best)} "
+              f"best-known solutions stored, {len(known)} in {registry_path(best_known_file)}")
     for name, data in sorted(grids.items()):
         config = config_from_dict(data)
-        written = build_report(name, config, rows, results_dir, best)
+        written = build_report(name, config, rows, results_dir, best_known=known)
         out.print(f"{name}: {len(grid_rows(config, rows))} runs; map {config.map}, {config.planner}, limit "
                   f"{config.time_limit_s:g} s, budget {config.budget_s:g} s -> " + ", ".join(str(p) for p in written))
     if verify > 0:
@@ -637,7 +689,8 @@ def best_known_improve(
     map_spec: Optional[str] = typer.Option(None, "--map", help="Built-in map name or map file."),
     planner: Optional[str] = typer.Option(None, "--planner", help="Planner for the cost matrices."),
     workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
-    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (store, best-known.json)."),
+    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (its store)."),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
 ) -> None:
     """Spend long budgets of the strongest anytime solvers to lower the stored best-known solutions."""
     from dataclasses import replace
@@ -645,7 +698,7 @@ def best_known_improve(
     from mrtpp.bench.config import Group, load_config, validate_grid
     from mrtpp.bench.improve import default_improvers, improve, improvement_config
     from mrtpp.bench.store import CoordinatorLock, ResultsStore
-    from mrtpp.best_known import export
+    from mrtpp.best_known import load_best_known, merge, offer_to_registry, registry_path
     from mrtpp.scenario import parse_spec
 
     if trials < 1 or seeds < 1 or not budget_s > 0:
@@ -657,7 +710,7 @@ def best_known_improve(
     validate_grid(config)
     executor, workers = _executor(workers, None, timing=False)
     with CoordinatorLock(results_dir), ResultsStore(results_dir) as store:
-        before = store.best_known()
+        before = merge(load_best_known(registry_path(best_known_file)), store.best_known())
         with _progress() as bar:
             task = bar.add_task("improve", total=None)
 
@@ -668,13 +721,39 @@ def best_known_improve(
 
             improved = improve(config, store, executor, seeds=seeds, workers=workers, cache_dir=results_dir / "cache",
                                on_start=lambda count: bar.update(task, total=count), on_result=on_result)
-        merged = export(results_dir, store.best_known())
+        merged = offer_to_registry(store.best_known(), best_known_file)
     for key, entry in sorted(merged.items(), key=lambda item: item[1].instance):
         if entry.instance.endswith(tuple(f":{name}-t{trial}" for trial in range(trials))):
             old = before.get(key)
             was = f"{old.max_distance_m:.1f} m" if old else "none"
             out.print(f"{entry.instance}: {entry.max_distance_m:.1f} m by {entry.solver} (was {was})")
-    out.print(f"{improved} best-known solution(s) improved; wrote {results_dir / 'best-known.json'}")
+    out.print(f"{improved} best-known solution(s) improved; registry {registry_path(best_known_file)}")
+
+
+@best_app.command("show")
+def best_known_show(
+    results_dir: Optional[Path] = typer.Option(None, "--results", help="Also a line per grid of this folder's "
+                                               "store (as its markdown report gives it)."),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
+) -> None:
+    """Say who found the registry's best-known solutions, over all of it and per grid of a results folder."""
+    from mrtpp.bench.config import config_from_dict
+    from mrtpp.bench.store import ResultsStore
+    from mrtpp.best_known import attribution_line, load_best_known, merge, registry_path
+    from mrtpp.report.build import best_known_attribution, grid_rows
+
+    path = registry_path(best_known_file)
+    known = load_best_known(path)
+    grids, rows = {}, []
+    if results_dir is not None:
+        if not (results_dir / "runs.sqlite").exists():
+            raise InputError(f"{results_dir}: no runs.sqlite here")
+        with ResultsStore(results_dir) as store:
+            grids, rows, stored = store.grids(), store.rows(), store.best_known()
+        known = merge(known, stored)  # what `mrtpp report` would use (nothing is written)
+    out.print(f"{path}: " + attribution_line(known, known, what="its"))
+    for name, data in sorted(grids.items()):
+        out.print(f"{name}: " + best_known_attribution(grid_rows(config_from_dict(data), rows), known))
 
 
 def _perf_inflation() -> None:
@@ -682,7 +761,7 @@ def _perf_inflation() -> None:
     from mrtpp.bench.inflation import BUSY_SOLVER, measure_inflation
     from mrtpp.costs import build_cost_matrices
     from mrtpp.maps import load_map
-    from mrtpp.perf_workloads import PERF_SEED
+    from mrtpp.perf.workloads import PERF_SEED
     from mrtpp.problem import Problem
     from mrtpp.scenario import draw_instance
 
@@ -700,50 +779,80 @@ def _perf_inflation() -> None:
 
 @app.command()
 def perf(
-    quick: bool = typer.Option(False, "--quick", help="Fewer repetitions of the same workloads (about a minute)."),
+    quick: bool = typer.Option(False, "--quick", help="Fewer repetitions of the same workloads."),
     out_file: Path = typer.Option(Path("results/perf.json"), "--out", help="JSON file to write."),
-    check_file: Optional[Path] = typer.Option(None, "--check", help="Baseline JSON: fail on regressions."),
-    tolerance: float = typer.Option(0.30, "--tolerance", help="Allowed calibrated slowdown (0.30 = 30%)."),
+    check_file: Optional[Path] = typer.Option(None, "--check", help="Baseline file: time the working tree beside "
+                                              "the revision it names; fail on regressions."),
+    against: Optional[str] = typer.Option(None, "--against", help="Time the working tree beside this revision "
+                                          "(commit, tag, HEAD~1); fail on regressions."),
+    tolerance: float = typer.Option(0.30, "--tolerance", help="Allowed slowdown against the revision (0.30 = 30%)."),
+    save_baseline_file: Optional[Path] = typer.Option(None, "--save-baseline", help="Write a baseline file naming "
+                                                      "HEAD and its quality figures (the code must be committed)."),
     inflation: bool = typer.Option(False, "--inflation", help="Instead: time solves alone and beside a busy "
                                    "search (what a second --workers would do to every stored time)."),
 ) -> None:
-    """Measure solve and query times (medians, calibrated) and optionally check them against a baseline."""
-    from rich.table import Table
-
-    from mrtpp.perf import check, confirm_slowdowns, load_perf, run_perf
+    """Time fixed workloads (medians); with --check or --against, beside another revision in the same run."""
+    from mrtpp.perf.check import load_baseline
+    from mrtpp.perf.session import run_perf, save_current_baseline
+    from mrtpp.perf.workers import WorkerError
 
     if inflation:
         _perf_inflation()
         return
-
-    baseline = load_perf(check_file) if check_file else None
+    if not tolerance > 0:
+        raise InputError(f"--tolerance {tolerance:g}: expected a positive fraction (0.30 = 30%)")
+    if save_baseline_file is not None and (check_file or against):
+        raise InputError("--save-baseline measures HEAD alone; give it without --check and --against")
     begin = time.perf_counter()
-    with console.status("perf") as status:
-        result = run_perf(quick, progress=lambda name: status.update(f"perf: {name}"))
-        if baseline is not None:
-            def remeasure(names: set[str]) -> dict:
-                out.print(f"perf: {', '.join(sorted(names))} slower than the baseline; measuring again")
-                return run_perf(quick, progress=lambda name: status.update(f"perf: {name} (again)"), only=names)
-            result = confirm_slowdowns(result, baseline, remeasure, tolerance)
+    try:
+        with console.status("perf") as status:
+            def progress(text: str) -> None:
+                status.update(f"perf: {text}")
+
+            if save_baseline_file is not None:
+                path, baseline = save_current_baseline(save_baseline_file, quick, progress)
+                out.print(f"wrote {path}: revision {baseline.revision[:12]}, {len(baseline.quality)} quality figures")
+                return
+            baseline = load_baseline(check_file) if check_file else None
+            finished = run_perf(quick, baseline=baseline, against=against, tolerance=tolerance, progress=progress)
+    except WorkerError as err:
+        print(f"perf: {err}", file=sys.stderr)
+        raise typer.Exit(1) from None
     out_file.parent.mkdir(parents=True, exist_ok=True)
-    out_file.write_text(json.dumps(result, indent=1))
-    view = Table(title=f"mrtpp perf{' --quick' if quick else ''} ({time.perf_counter() - begin:.0f} s)")
-    for column in ("metric", "median", "calibrated", "reps", "IQR %", "baseline", "ratio"):
-        view.add_column(column, justify="right")
-    for name, metric in result["metrics"].items():
-        base = baseline["metrics"].get(name) if baseline else None
-        view.add_row(name, f"{metric['raw']:.4g} {metric['unit']}", f"{metric['calibrated']:.4g}",
-                     f"{metric['repetitions']}{' (best of 2)' if metric.get('measurements') == 2 else ''}",
-                     f"{metric['spread_pct']:.1f}",
-                     f"{base['raw']:.4g} {base['unit']}" if base else "",
-                     f"{metric['calibrated'] / base['calibrated']:.2f}" if base else "")
-    out.print(view)
+    out_file.write_text(json.dumps(finished.document, indent=1))
+    _print_perf(finished, quick, time.perf_counter() - begin)
     out.print(f"wrote {out_file}")
-    if baseline is not None:
-        problems = check(result, baseline, tolerance)
-        for line in problems:
+    for line in finished.notes:
+        print(f"perf: {line}", file=sys.stderr)
+    if finished.revision is not None:
+        for line in finished.problems:
             print(f"perf regression: {line}", file=sys.stderr)
-        if problems:
+        if finished.problems:
             raise typer.Exit(1)
-        out.print(f"perf check against {check_file}: pass ({len(baseline['metrics'])} metrics, "
-                  f"{len(baseline.get('quality', {}))} quality figures)")
+        metrics, quality = finished.document["metrics"], finished.document["quality"]
+        timed = sum(1 for metric in metrics.values() if metric["checked"] and "ratio" in metric)
+        out.print(f"perf check against revision {finished.revision[:12]}: pass ({timed} metrics within "
+                  f"{100 * tolerance:.0f}%, {len(quality)} quality figures)")
+
+
+def _print_perf(finished, quick: bool, elapsed_s: float) -> None:
+    """The end-of-run table: medians per tree and, side by side, the paired ratio and its spread."""
+    from rich.table import Table
+
+    from mrtpp.perf.check import BASELINE, TESTED
+
+    view = Table(title=f"mrtpp perf{' --quick' if quick else ''} ({elapsed_s:.0f} s)")
+    columns = ["metric", TESTED] + ([BASELINE, "ratio", "ratio IQR %"] if finished.side_by_side else []) + ["reps"]
+    for column in columns:
+        view.add_column(column, justify="right")
+    for name, metric in finished.document["metrics"].items():
+        median = metric["median"]
+        cells = [name + ("" if metric["checked"] else " (not checked)"), f"{median[TESTED]:.4g} {metric['unit']}"]
+        if finished.side_by_side and "ratio" in metric:
+            cells += [f"{median[BASELINE]:.4g} {metric['unit']}", f"{metric['ratio']:.2f}",
+                      f"{metric['ratio_spread_pct']:.1f}"]
+        elif finished.side_by_side:
+            cells += ["new", "", ""]
+        cells.append(f"{metric['repetitions']}{' (2nd look)' if metric.get('measurements') == 2 else ''}")
+        view.add_row(*cells)
+    out.print(view)

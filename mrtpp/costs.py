@@ -292,7 +292,7 @@ def build_cost_matrices(
     return_legs
         ``"planned"``: task-to-depot paths are planned like every other pair; ``"reversed"``: the
         released implementation's shortcut, ``C_tr[j, i] = C_rt[i, j]`` (with OVS the two differ, by up
-        to 260 m on the paper's example instance).
+        to 260 m on the paper's example instance; docs/reference-mode.md, 'Cost matrices: return legs').
     workers
         Local worker processes; default: every CPU core.
     cache_dir

@@ -1,8 +1,8 @@
 """Polygon geometry for obstacle inflation and collision tests (paper Section IV-A).
 
-Mitred offsets, convex-vertex detection, closed segment-versus-edge tests and point-in-polygon
-(reference-behaviour section 1). The predicates are numba kernels over flat edge arrays, so one call
-tests a segment against every obstacle edge, and other numba code (the planners) can call them:
+Mitred offsets, convex-vertex detection, closed segment-versus-edge tests and point-in-polygon (see
+docs/reference-mode.md, 'Collision model'). The predicates are numba kernels over flat edge arrays, so
+one call tests a segment against every obstacle edge, and other numba code (the planners) can call them:
 
 ``edge_start``, ``edge_end``
     (E, 2) float64, C-contiguous: every polygon edge, polygon after polygon.

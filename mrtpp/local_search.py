@@ -1,4 +1,4 @@
-"""``auction-ls``: the proposed auction (Section IV-B) followed by a min-max local search (issue 14).
+"""``auction-ls``: the proposed auction (Section IV-B) followed by a min-max local search.
 
 The auction's routes are a start; an iterated local search then shortens them on the objective of
 equation (2), the largest route, read as the sorted vector of route lengths compared lexicographically

@@ -15,8 +15,8 @@ from mrtpp.problem import Problem, load_problem, validate
 FIXTURES = ["T30R5-s2-exact", "paper-example-T100R10-ovs", "T200R20-s1-exact", "T500R50-s1-exact"]
 
 
-def fixture(shared_dir, name):
-    path = shared_dir / "fixtures" / "auction" / f"{name}.json"
+def fixture(auction_fixture, name):
+    path = auction_fixture(name)
     return load_problem(path), json.loads(path.read_text())["expected"]["reference"]
 
 
@@ -26,14 +26,14 @@ def assignment_violations(problem, solution):
 
 
 @pytest.mark.parametrize("name", FIXTURES)
-def test_reference_mode_returns_the_released_routes(shared_dir, name):
-    problem, expected = fixture(shared_dir, name)
+def test_reference_mode_returns_the_released_routes(auction_fixture, name):
+    problem, expected = fixture(auction_fixture, name)
     assert AuctionSolver(compat="reference").solve(problem).routes == expected["lmta"]["routes"]
 
 
 @pytest.mark.parametrize("name", FIXTURES)
-def test_default_mode_assigns_every_task_once_within_capacity(shared_dir, name):
-    problem, _ = fixture(shared_dir, name)
+def test_default_mode_assigns_every_task_once_within_capacity(auction_fixture, name):
+    problem, _ = fixture(auction_fixture, name)
     solution = AuctionSolver().solve(problem, time_limit=10.0, seed=0)
     assert assignment_violations(problem, solution) == []
     assert solution.info["rounds"] == problem.n_tasks

@@ -1,4 +1,4 @@
-"""auction-ls (issue 14): every move keeps the solution valid and never lengthens the sorted route lengths."""
+"""auction-ls, the min-max local search after the auction: every move keeps the solution valid and never lengthens the sorted route lengths."""
 
 import numpy as np
 import pytest
@@ -155,27 +155,27 @@ def test_the_search_returns_a_valid_solution_no_worse_than_the_auction(problem, 
 
 @pytest.mark.parametrize("name, lkh3_minmax_60s_m", [("T30R5-s2-exact", None), ("T200R20-s1-exact", 12035.0),
                                                      ("T500R50-s1-exact", 12297.0)])
-def test_fixtures_default_search(shared_dir, name, lkh3_minmax_60s_m):
-    problem, _ = fixture(shared_dir, name)
+def test_fixtures_default_search(auction_fixture, name, lkh3_minmax_60s_m):
+    problem, _ = fixture(auction_fixture, name)
     start = evaluate(problem, AuctionSolver().solve(problem))
     solution = AuctionLSSolver().solve(problem, time_limit=600.0, seed=0)
     result = evaluate(problem, solution)
     assert result.feasible and result.complete
     assert result.max_distance_m < start.max_distance_m
     assert solution.info["iterations"] == ls.DEFAULT_ITERATIONS
-    if lkh3_minmax_60s_m is not None:  # issue 14's target: within 0.3% of lkh3-minmax with 60 s
+    if lkh3_minmax_60s_m is not None:  # the local search's target: within 0.3% of lkh3-minmax with 60 s
         assert result.max_distance_m <= 1.003 * lkh3_minmax_60s_m
 
 
-def test_same_seed_same_routes(shared_dir):
-    problem, _ = fixture(shared_dir, "T200R20-s1-exact")
+def test_same_seed_same_routes(auction_fixture):
+    problem, _ = fixture(auction_fixture, "T200R20-s1-exact")
     first = AuctionLSSolver(iterations=50).solve(problem, seed=7)
     again = AuctionLSSolver(iterations=50).solve(problem, seed=7)
     assert first.routes == again.routes and first.info == again.info
 
 
-def test_a_budget_without_rounds_runs_until_it_is_spent(shared_dir):
-    problem, _ = fixture(shared_dir, "T30R5-s2-exact")
+def test_a_budget_without_rounds_runs_until_it_is_spent(auction_fixture):
+    problem, _ = fixture(auction_fixture, "T30R5-s2-exact")
     solution = AuctionLSSolver(budget_s=0.05).solve(problem, time_limit=10.0, seed=0)
     assert solution.info["stopped_by"] == "budget" and solution.info["iterations"] > 0
     assert evaluate(problem, solution).feasible

@@ -68,8 +68,8 @@ def test_every_solver_handles_a_single_robot(name):
 
 
 @pytest.mark.parametrize("name", sorted(SOLVERS))
-def test_every_solver_is_valid_on_t30r5(name, shared_dir):
-    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+def test_every_solver_is_valid_on_t30r5(name, test_data):
+    problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
     solution = SOLVERS[name]().solve(problem, time_limit=60.0, seed=0)
     evaluation = evaluate(problem, solution)
     assert modelled(name, structural(evaluation.violations)) == []
@@ -78,8 +78,8 @@ def test_every_solver_is_valid_on_t30r5(name, shared_dir):
         assert evaluation.feasible
 
 
-def test_minmax_profiles_beat_the_total_distance_profiles_on_t30r5(shared_dir):
-    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+def test_minmax_profiles_beat_the_total_distance_profiles_on_t30r5(test_data):
+    problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
     largest = {name: evaluate(problem, SOLVERS[name]().solve(problem, time_limit=60.0, seed=0)).max_distance_m
                for name in ("ortools", "ortools-minmax", "lkh3", "lkh3-minmax")}
     assert largest["ortools-minmax"] < largest["ortools"]
@@ -163,8 +163,8 @@ def test_adcvrp_start_demands_give_each_robot_its_own_capacity():
     assert graph.demands[4:4 + problem.n_tasks].tolist() == [1] * problem.n_tasks
 
 
-def test_lkh3_tours_return_every_route_to_its_own_depot(shared_dir):
-    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+def test_lkh3_tours_return_every_route_to_its_own_depot(test_data):
+    problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
     solution = LKH3Solver(max_trials=100, own_depot=True).solve(problem, time_limit=60.0, seed=3)
     assert solution.info["wrong_returns"] == 0 and solution.info["unattached_tasks"] == 0
     assert solution.info["lkh"].startswith(("elkai", "LKH executable"))
@@ -333,9 +333,9 @@ def test_cbba_converges_to_a_full_assignment_on_random_non_metric_costs():
     assert unwarped_cycles > 0  # the sample holds instances the unwarped rule never settles
 
 
-@pytest.mark.parametrize("fixture", ["T30R5-s2-exact.json", "paper-example-T100R10-ovs.json"])
-def test_cbba_converges_to_a_full_assignment_on_the_fixtures(fixture, shared_dir):
-    problem = load_problem(shared_dir / "fixtures/auction" / fixture)
+@pytest.mark.parametrize("fixture", ["T30R5-s2-exact", "paper-example-T100R10-ovs"])
+def test_cbba_converges_to_a_full_assignment_on_the_fixtures(fixture, auction_fixture):
+    problem = load_problem(auction_fixture(fixture))
     solution = CBBASolver().solve(problem, time_limit=60.0, seed=0)
     assert solution.info["converged"] and solution.info["stopped_by"] == "converged"
     assert solution.info["unassigned_tasks"] == [] and solution.info["contested_tasks"] == []
@@ -343,8 +343,8 @@ def test_cbba_converges_to_a_full_assignment_on_the_fixtures(fixture, shared_dir
     assert max(len(route) for route in solution.routes) <= problem.max_tasks.max()
 
 
-def test_cbba_warping_leaves_the_routes_of_exact_shortest_paths_alone(shared_dir):
-    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+def test_cbba_warping_leaves_the_routes_of_exact_shortest_paths_alone(test_data):
+    problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
     warped = CBBAWarpedSolver().solve(problem, time_limit=60.0, seed=0)
     unwarped = CBBASolver().solve(problem, time_limit=60.0, seed=0)
     assert warped.info["warped_bids"] == 0
@@ -388,8 +388,8 @@ def robot_of(problem: Problem, solution: Solution) -> np.ndarray:
     return owner
 
 
-def test_lkh3_paper_profile_can_start_from_the_greedy_tour(shared_dir):
-    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+def test_lkh3_paper_profile_can_start_from_the_greedy_tour(test_data):
+    problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
     solution = LKH3Solver(max_trials=50, greedy_start=True).solve(problem, time_limit=60.0, seed=0)
     assert solution.info["greedy_start"] is True
     assert evaluate(problem, solution).complete
@@ -409,11 +409,11 @@ def test_cbba_applies_the_auctions_over_limit_rule_by_default():
     assert released.routes == [[0, 1, 2], []] and not evaluate(problem, released).feasible
 
 
-def test_balanced_insertion_places_every_task_once_within_the_limits(shared_dir):
+def test_balanced_insertion_places_every_task_once_within_the_limits(test_data):
     from baselines.tasks.balanced_insertion import balanced_insertion
 
     for name in ("T30R5-s2-exact", "T200R20-s1-exact"):
-        problem = load_problem(shared_dir / f"fixtures/auction/{name}.json")
+        problem = load_problem(test_data / f"auction/{name}.json")
         routes = balanced_insertion(problem)
         assert sorted(itertools.chain.from_iterable(routes)) == list(range(problem.n_tasks))
         evaluation = evaluate(problem, Solution(routes))

@@ -1,6 +1,10 @@
-"""Best-known solutions: keyed by problem content, kept in the store, exported, never undercut by a gap."""
+"""Best-known solutions: keyed by problem content, kept in the store, one registry for every results folder,
+never undercut by a gap."""
 
 import json
+import os
+import subprocess
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -11,10 +15,12 @@ from mrtpp.bench.executors import LocalExecutor
 from mrtpp.bench.improve import improve, improvement_config
 from mrtpp.bench.runner import run_grid
 from mrtpp.bench.store import ResultsStore
-from mrtpp.best_known import BestKnown, export, load_best_known, merge, problem_digest, save_best_known
+from mrtpp.best_known import (DEFAULT_REGISTRY, REGISTRY_ENV, BestKnown, attribution_line, found_by, load_best_known,
+                               merge, offer_to_registry, problem_digest, registry_path, save_best_known)
 from mrtpp.errors import InputError
 from mrtpp.problem import Problem
 from mrtpp.report.tables import summarise
+from tests.conftest import REPO
 
 
 def tiny_problem(shift: float = 0.0, max_tasks: int = 3) -> Problem:
@@ -56,11 +62,40 @@ def test_the_file_round_trips_and_bad_files_are_one_line(tmp_path):
         assert "\n" not in str(caught.value) and "best-known.json" in str(caught.value)
 
 
-def test_export_merges_the_store_into_the_file(tmp_path):
-    save_best_known(tmp_path / "best-known.json", {"a": entry("a", 10.0), "b": entry("b", 5.0)})
-    merged = export(tmp_path, {"a": entry("a", 8.0), "b": entry("b", 6.0)})
+def test_offering_merges_a_store_into_the_registry(tmp_path):
+    registry = tmp_path / "shared" / "best-known.json"
+    save_best_known(registry, {"a": entry("a", 10.0), "b": entry("b", 5.0)})
+    merged = offer_to_registry({"a": entry("a", 8.0), "b": entry("b", 6.0)}, registry)
     assert {k: e.max_distance_m for k, e in merged.items()} == {"a": 8.0, "b": 5.0}
-    assert load_best_known(tmp_path / "best-known.json") == merged
+    assert load_best_known(registry) == merged
+    before = registry.stat().st_mtime_ns
+    assert offer_to_registry({"b": entry("b", 7.0)}, registry) == merged
+    assert registry.stat().st_mtime_ns == before  # nothing better: the file is not rewritten
+    assert sorted(p.name for p in registry.parent.iterdir()) == ["best-known.json"]  # no temporary left
+    with pytest.raises(InputError, match="is a folder"):
+        offer_to_registry({}, tmp_path)
+
+
+def test_the_option_beats_the_environment_which_beats_the_default(monkeypatch, tmp_path):
+    monkeypatch.delenv(REGISTRY_ENV, raising=False)
+    assert registry_path() == DEFAULT_REGISTRY == registry_path("")
+    assert str(DEFAULT_REGISTRY) == "results/best-known.json"
+    monkeypatch.setenv(REGISTRY_ENV, str(tmp_path / "env.json"))
+    assert registry_path() == tmp_path / "env.json"
+    assert registry_path(tmp_path / "option.json") == tmp_path / "option.json"
+    monkeypatch.setenv(REGISTRY_ENV, "")
+    assert registry_path() == DEFAULT_REGISTRY
+
+
+def test_the_attribution_counts_solver_labels_without_settings():
+    table = {"a": replace(entry("a", 1.0), solver='auction-ls {"budget_s": 10.0}'),
+             "b": replace(entry("b", 1.0), solver='auction-ls {"budget_s": 5.0} seed 0'),
+             "c": replace(entry("c", 1.0), solver='lkh3-minmax {"budget_s": 10.0}')}
+    assert found_by(table, ["a", "b", "c", "d"]) == {"auction-ls": 2, "lkh3-minmax": 1}
+    assert attribution_line(table, ["a", "b", "c", "d"], reached=2) == (
+        "Best-known solutions of this grid's 4 draws: found by auction-ls 2, lkh3-minmax 1; none known for 1; "
+        "2 reached by a run of this grid.")
+    assert attribution_line({}, ["x"]) == "Best-known solutions of this grid's 1 draw: none known."
 
 
 def small_config(**changes) -> BenchConfig:
@@ -96,3 +131,72 @@ def test_improve_lowers_the_best_known_with_budgeted_searches(tmp_path):
     assert after.max_distance_m <= before.max_distance_m
     with pytest.raises(InputError, match="not an anytime search"):
         improvement_config(base, ("auction",), budget_s=1.0)
+
+
+def _mrtpp(*args, registry=None, cwd=REPO):
+    env = {k: v for k, v in os.environ.items() if k != REGISTRY_ENV}
+    if registry is not None:
+        env[REGISTRY_ENV] = str(registry)
+    result = subprocess.run([sys.executable, "-m", "mrtpp", *map(str, args)], capture_output=True, text=True,
+                            cwd=cwd, env=env, timeout=600)
+    assert result.returncode == 0, result.stderr
+    return result
+
+
+def _grid_best_km(folder, grid) -> set:
+    import pandas as pd
+
+    return set(pd.read_csv(folder / f"{grid}.csv")["best_known_km"])
+
+
+@pytest.fixture(scope="module")
+def two_folders(tmp_path_factory):
+    """The draw T30R5 trial 0 in two results folders, by two grids, offered to one registry."""
+    root = tmp_path_factory.mktemp("two-folders")
+    registry = root / "registry" / "best-known.json"
+    _mrtpp("bench", "T30R5", "--trials", "1", "--solvers", "auction", "--results", root / "a", registry=registry)
+    _mrtpp("bench", "T30R5", "--trials", "1", "--solvers", "auction-ls,lrca", "--time-limit", "5",
+           "--results", root / "b", registry=registry)
+    return root, registry
+
+
+def test_the_same_problem_from_two_results_folders_ends_in_the_one_registry(two_folders):
+    root, registry = two_folders
+    stores = []
+    for folder in ("a", "b"):
+        assert not (root / folder / "best-known.json").exists()
+        with ResultsStore(root / folder) as store:
+            stores.append(store.best_known())
+    assert set(stores[0]) == set(stores[1])  # the same draw, by content
+    (key,) = stores[0]
+    (kept,) = load_best_known(registry).values()
+    assert kept.problem_hash == key
+    assert kept.max_distance_m == min(stores[0][key].max_distance_m, stores[1][key].max_distance_m)
+
+
+def test_gaps_of_two_grids_over_the_same_draw_use_the_same_best_known(two_folders):
+    root, registry = two_folders
+    _mrtpp("report", "--results", root / "a", registry=registry)  # grid a ran before b offered its answers
+    (kept,) = load_best_known(registry).values()
+    (km,) = _grid_best_km(root / "a", "bench-T30R5")
+    assert _grid_best_km(root / "b", "bench-T30R5-limit5s") == {km}
+    assert km == pytest.approx(kept.max_distance_m / 1000, abs=1e-4)  # the csv keeps 6 digits
+    line = f"found by {kept.solver.split()[0]} 1"
+    assert line in (root / "a" / "bench-T30R5.md").read_text()
+    assert line in (root / "b" / "bench-T30R5-limit5s.md").read_text()
+    shown = _mrtpp("best-known", "show", "--results", root / "a", registry=registry).stdout
+    assert f"bench-T30R5: Best-known solutions of this grid's 1 draw: {line}" in shown
+
+
+def test_the_option_and_the_environment_variable_pick_the_registry(two_folders, tmp_path):
+    root, registry = two_folders
+    chosen, ignored = tmp_path / "option.json", tmp_path / "env.json"
+    listed = _mrtpp("report", "--results", root / "a", "--best-known", chosen, registry=ignored).stdout
+    with ResultsStore(root / "a") as store:
+        stored = store.best_known()  # what a fresh registry receives from folder a
+    assert load_best_known(chosen) == stored and not ignored.exists()
+    assert str(chosen) in listed
+    _mrtpp("report", "--results", root / "a", registry=ignored)
+    assert load_best_known(ignored) == stored
+    _mrtpp("report", "--results", root / "a", cwd=tmp_path)  # neither: results/best-known.json here
+    assert load_best_known(tmp_path / "results" / "best-known.json") == stored

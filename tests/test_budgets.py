@@ -30,8 +30,8 @@ def test_both_min_max_profiles_are_anytime_searches():
 
 @pytest.mark.parametrize("name", ANYTIME)
 @pytest.mark.parametrize("fixture", ["T200R20-s1-exact", "T500R50-s1-exact"])
-def test_a_one_second_budget_returns_after_about_one_second(name, fixture, shared_dir):
-    problem = load_problem(shared_dir / f"fixtures/auction/{fixture}.json")
+def test_a_one_second_budget_returns_after_about_one_second(name, fixture, test_data):
+    problem = load_problem(test_data / f"auction/{fixture}.json")
     for seed in (0, 1):
         solution, took_s = timed_solve(name, problem, 1.0, seed)
         proven = solution.info.get("stopped_by") == "lower bound reached"  # nothing left to search for
@@ -39,10 +39,10 @@ def test_a_one_second_budget_returns_after_about_one_second(name, fixture, share
         assert evaluate(problem, solution).feasible
 
 
-def test_lkh3_minmax_keeps_its_greedy_start_when_no_run_finishes(shared_dir):
+def test_lkh3_minmax_keeps_its_greedy_start_when_no_run_finishes(test_data):
     from baselines.tasks import lkh3
 
-    problem = load_problem(shared_dir / "fixtures/auction/T500R50-s1-exact.json")
+    problem = load_problem(test_data / "auction/T500R50-s1-exact.json")
     solution, took_s = timed_solve("lkh3-minmax", problem, 0.3)
     graph = lkh3.adcvrp_graph(problem, problem.max_distance)
     greedy = lkh3.routes_from_tour(list(lkh3.greedy_tour(problem, graph.vehicles)), problem.n_robots,
@@ -52,10 +52,10 @@ def test_lkh3_minmax_keeps_its_greedy_start_when_no_run_finishes(shared_dir):
     assert evaluate(problem, solution).max_distance_m <= evaluate(problem, type(solution)(greedy.routes)).max_distance_m
 
 
-def test_lkh3_minmax_runs_every_call_in_the_child_started_by_warm_up(shared_dir):
+def test_lkh3_minmax_runs_every_call_in_the_child_started_by_warm_up(test_data):
     from baselines.tasks.lkh3 import LKH3MinMaxSolver
 
-    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+    problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
     solver = LKH3MinMaxSolver(budget_s=3.0)
     solver.warm_up()
     child = solver._session._child.pid
@@ -65,19 +65,19 @@ def test_lkh3_minmax_runs_every_call_in_the_child_started_by_warm_up(shared_dir)
     assert solver._session._child.pid == child  # runs, and a run killed at the deadline, kept the child
 
 
-def test_ortools_minmax_counts_model_building_in_its_budget(shared_dir):
-    problem = load_problem(shared_dir / "fixtures/auction/T500R50-s1-exact.json")
+def test_ortools_minmax_counts_model_building_in_its_budget(test_data):
+    problem = load_problem(test_data / "auction/T500R50-s1-exact.json")
     solution, took_s = timed_solve("ortools-minmax", problem, 2.0)
     assert 1.8 <= took_s <= 2.4
     assert solution.info["search_limit_s"] < 2.0
 
 
-def test_lkh3_minmax_can_start_from_the_balanced_insertion(shared_dir):
+def test_lkh3_minmax_can_start_from_the_balanced_insertion(test_data):
     from baselines.tasks.balanced_insertion import balanced_insertion
     from baselines.tasks.lkh3 import LKH3MinMaxSolver
     from mrtpp.problem import Solution
 
-    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+    problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
     solver = LKH3MinMaxSolver(budget_s=1.0, balanced_start=True)
     solver.warm_up()
     solution = solver.solve(problem, time_limit=60.0, seed=0)

@@ -32,6 +32,15 @@ def test_maps_list_names_every_builtin_map():
         assert name in result.stdout
 
 
+@pytest.mark.parametrize("flag", ["--version", "-V"])
+def test_version_prints_the_installed_version(flag):
+    from importlib import metadata
+
+    result = mrtpp(flag)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == f"mrtpp {metadata.version('mrtpp')}\n"
+
+
 def test_maps_show_and_generate(tmp_path):
     png = tmp_path / "small.png"
     assert mrtpp("maps", "show", "small", "--out", png).returncode == 0
@@ -52,7 +61,7 @@ def test_matrix_writes_matrices_and_reports_speed(tmp_path):
         assert data["C_t"].shape == (10, 10) and data["C_rt"].shape == (2, 10) and data["C_tr"].shape == (10, 2)
 
 
-def test_paths_csv_has_the_design_columns(tmp_path):
+def test_paths_csv_has_the_documented_columns(tmp_path):
     cases = tmp_path / "cases.json"
     cases.write_text(json.dumps({"format": "mrtpp-path-cases/1", "map": "large", "robot_radius": 2.5,
                                  "cases": [{"start": [100.0, 100.0], "goal": [5900.0, 3900.0]},
@@ -109,9 +118,9 @@ def test_unknown_planner(tmp_path):
                            "--out", tmp_path / "m.npz"), "teleport")
 
 
-def test_plan_writes_a_solution_document(shared_dir, tmp_path):
+def test_plan_writes_a_solution_document(test_data, tmp_path):
     out = tmp_path / "sol.json"
-    result = mrtpp("plan", "--problem", shared_dir / "fixtures/auction/T30R5-s2-exact.json", "--solver", "auction",
+    result = mrtpp("plan", "--problem", test_data / "auction/T30R5-s2-exact.json", "--solver", "auction",
                    "--out", out)
     assert result.returncode == 0, result.stderr
     document = json.loads(out.read_text())
@@ -121,8 +130,8 @@ def test_plan_writes_a_solution_document(shared_dir, tmp_path):
     assert "largest route" in result.stdout and "lower bound" in result.stdout
 
 
-def test_plan_reference_reproduces_the_released_routes(shared_dir, tmp_path):
-    problem = shared_dir / "fixtures/auction/T200R20-s1-exact.json"
+def test_plan_reference_reproduces_the_released_routes(test_data, tmp_path):
+    problem = test_data / "auction/T200R20-s1-exact.json"
     out = tmp_path / "sol.json"
     result = mrtpp("plan", "--problem", problem, "--solver", "lrca", "--compat", "reference", "--out", out)
     expected = json.loads(problem.read_text())["expected"]["reference"]["lrca"]["routes"]
@@ -130,21 +139,30 @@ def test_plan_reference_reproduces_the_released_routes(shared_dir, tmp_path):
     assert result.returncode == 1 and "more than" in result.stdout  # the released routes exceed max_tasks
 
 
-def test_plan_unknown_solver(shared_dir):
-    assert_bad_input(mrtpp("plan", "--problem", shared_dir / "fixtures/auction/T30R5-s2-exact.json",
+def test_maps_figure_draws_the_builtin_maps_and_needs_the_paper_maps_only_when_asked(tmp_path):
+    result = mrtpp("maps", "figure", "--out", tmp_path / "maps.png", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "maps.png").stat().st_size > 0
+    assert_bad_input(mrtpp("maps", "figure", "--out", tmp_path / "paper.png", "--paper-maps", tmp_path),
+                     "paper-large-map.json")
+    assert not (tmp_path / "paper.png").exists()
+
+
+def test_plan_unknown_solver(test_data):
+    assert_bad_input(mrtpp("plan", "--problem", test_data / "auction/T30R5-s2-exact.json",
                            "--solver", "magic"), "magic")
 
 
-def test_plan_problem_with_a_negative_cost(shared_dir, tmp_path):
-    data = json.loads((shared_dir / "fixtures/auction/T30R5-s2-exact.json").read_text())
+def test_plan_problem_with_a_negative_cost(test_data, tmp_path):
+    data = json.loads((test_data / "auction/T30R5-s2-exact.json").read_text())
     data["costs"]["task_task"][3][4] = -1.0
     bad = tmp_path / "neg.json"
     bad.write_text(json.dumps(data))
     assert_bad_input(mrtpp("plan", "--problem", bad, "--solver", "auction"), "neg.json", "task_task")
 
 
-def test_plan_compat_for_a_solver_without_it(shared_dir, monkeypatch):
-    assert_bad_input(mrtpp("plan", "--problem", shared_dir / "fixtures/auction/T30R5-s2-exact.json",
+def test_plan_compat_for_a_solver_without_it(test_data, monkeypatch):
+    assert_bad_input(mrtpp("plan", "--problem", test_data / "auction/T30R5-s2-exact.json",
                            "--solver", "auction", "--compat", "sideways"), "sideways")
 
 

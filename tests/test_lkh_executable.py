@@ -46,9 +46,9 @@ def lkh_on_path(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("solver", [lambda: LKH3Solver(max_trials=100), lambda: LKH3MinMaxSolver(budget_s=2.0),
                                     lambda: MILPLKH3Solver()])
-def test_adapters_run_an_lkh_executable_on_path_and_say_so(solver, lkh_on_path, shared_dir):
+def test_adapters_run_an_lkh_executable_on_path_and_say_so(solver, lkh_on_path, test_data):
     assert lkh_backend() == f"LKH executable at {lkh_on_path}"
-    problem = load_problem(shared_dir / "fixtures/auction/T30R5-s2-exact.json")
+    problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
     solution = solver().solve(problem, time_limit=60.0, seed=0)
     assert solution.info["lkh"] == f"LKH executable at {lkh_on_path}"
     assert [v for v in validate(problem, solution) if "over max_distance" not in v] == []

@@ -12,15 +12,15 @@ from test_auction import FIXTURES, assignment_violations, fixture, problems
 
 
 @pytest.mark.parametrize("name", FIXTURES)
-def test_reference_mode_returns_the_released_routes(shared_dir, name):
-    problem, expected = fixture(shared_dir, name)
+def test_reference_mode_returns_the_released_routes(auction_fixture, name):
+    problem, expected = fixture(auction_fixture, name)
     assert LRCASolver(compat="reference").solve(problem).routes == expected["lrca"]["routes"]
 
 
 @pytest.mark.parametrize("name", FIXTURES)
-def test_default_mode_gives_the_auction_routes(shared_dir, name):
+def test_default_mode_gives_the_auction_routes(auction_fixture, name):
     # The bids are equal up to rounding (next test); on these fixtures no decision falls within it.
-    problem, _ = fixture(shared_dir, name)
+    problem, _ = fixture(auction_fixture, name)
     solution = LRCASolver().solve(problem, time_limit=10.0, seed=0)
     assert assignment_violations(problem, solution) == []
     assert solution.routes == AuctionSolver().solve(problem).routes

@@ -38,7 +38,7 @@ SQUARE = [[1, 1], [2, 1], [2, 2], [1, 2]]
 
 
 def collision_offset_m(robot_radius_m: float) -> float:
-    """c = r + 2e with e = min(r/5, 1.2) (reference-behaviour section 1)."""
+    """c = r + 2e with e = min(r/5, 1.2) (docs/reference-mode.md, 'Collision model')."""
     return robot_radius_m + 2.0 * min(robot_radius_m / 5.0, 1.2)
 
 

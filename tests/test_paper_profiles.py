@@ -1,4 +1,4 @@
-"""Paper profiles of the Table I baselines and their improved variants (issue 12).
+"""Paper profiles of the Table I baselines and their improved variants.
 
 CBBA without bid warping stops at a repeated state and the harness scores it as a timeout; MILP + LKH-3
 without a capacity row takes a documented choice among the bottleneck-optimal assignments; OR-Tools can

@@ -201,8 +201,10 @@ def test_problem_from_dict_takes_matrices_built_elsewhere():
     assert problem.C_rt.tolist() == C_RT and problem.map == "paper-large"
 
 
-def test_every_fixture_loads(shared_dir):
-    for path in sorted((shared_dir / "fixtures" / "auction").glob("*.json")):
+def test_every_fixture_loads(test_data):
+    paths = sorted((test_data / "auction").glob("*.json"))
+    assert len(paths) == 3
+    for path in paths:
         problem = load_problem(path)
         assert problem.C_rt.shape == (problem.n_robots, problem.n_tasks)
         assert 0.0 < lower_bound_m(problem) < 15000.0

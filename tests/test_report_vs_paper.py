@@ -1,5 +1,7 @@
 """The paper's Table I and Fig. 3 beside ours (mrtpp/report/vs_paper.py): numbers, ratios and claims."""
 
+import hashlib
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -8,6 +10,7 @@ from mrtpp.bench.paths import SUMMARY_COLUMNS, write_paths_report
 from mrtpp.errors import InputError
 from mrtpp.report.tables import COLUMNS
 from mrtpp.report.vs_paper import (
+    PAPER_DIR,
     PAPER_PLANNERS,
     PAPER_SOLVERS,
     compare_fig3,
@@ -72,11 +75,14 @@ def test_paper_table1_is_complete_in_our_names(paper):
     assert set(fig3["planner"]) == set(PAPER_PLANNERS) and len(fig3) == 15
 
 
-def test_paper_files_equal_the_shared_data(shared_dir, paper, fig3):
-    shared = pd.read_csv(shared_dir / "data" / "paper-table1.csv")
-    pd.testing.assert_frame_equal(paper, shared[paper.columns], check_dtype=False)
-    pd.testing.assert_frame_equal(fig3, pd.read_csv(shared_dir / "data" / "paper-fig3.csv")[fig3.columns],
-                                  check_dtype=False)
+# SHA-256 of ../shared/data/paper-table1.csv and paper-fig3.csv, from which the packaged files were copied
+SHARED_SHA256 = {"table1.csv": "f10061e2dd62e2998f1d64abc71c6becf5452ea92c58bc894738465132a06d01",
+                 "fig3.csv": "2da867a65424ff0438287d9fa4cd2cdf9cbcc6cc27fe809766620f3cbc628fc9"}
+
+
+def test_paper_files_are_the_released_data_byte_for_byte():
+    for name, digest in SHARED_SHA256.items():
+        assert hashlib.sha256((PAPER_DIR / name).read_bytes()).hexdigest() == digest, name
 
 
 def test_bad_paper_file_is_one_line_naming_file_and_row(tmp_path):
@@ -109,7 +115,7 @@ def test_means_beyond_the_papers_std_are_flagged_and_listed(tmp_path, paper):
     compared = compare_table1(table, paper).set_index("solver")
     assert (compared.loc["auction", "time_beyond_std"], compared.loc["auction", "dist_beyond_std"]) == (-1, 1)
     assert (compared.loc["lrca", "time_beyond_std"], compared.loc["lrca", "dist_beyond_std"]) == (0, 0)
-    text = write_table1_vs_paper(table, tmp_path / "grid-vs-paper", "grid")[1].read_text()
+    text = write_table1_vs_paper(table, tmp_path, "grid")[1].read_text()
     assert ("- `auction`: time on 1 of 1 (0 above, 1 below): T500R50 (−590 ms); largest route on 1 of 1 "
             "(1 above, 0 below): T500R50 (+1.45 km).") in text
     assert "- `lrca`: time on 0 of 1; largest route on 0 of 1." in text
@@ -129,7 +135,7 @@ def test_t200r50_matches_its_own_group_or_both(paper):
 def test_an_instance_matched_in_both_paper_groups_is_listed_with_each_group(tmp_path, paper):
     """Paper T200R50 lrca: 0.41 ± 0.02 s in Fixed Number of Tasks, 0.41 ± 0.01 s in Fixed Number of Robots."""
     table = pd.DataFrame([summary_row("T200R50", "lrca", 0.01, 12.34, group="")], columns=COLUMNS)
-    text = write_table1_vs_paper(table, tmp_path / "bench-vs-paper", "bench")[1].read_text()
+    text = write_table1_vs_paper(table, tmp_path, "bench")[1].read_text()
     assert ("- `lrca`: time on 2 of 2 (0 above, 2 below): T200R50 in Fixed Number of Tasks (−400 ms), "
             "T200R50 in Fixed Number of Robots (−400 ms); largest route on 0 of 2.") in text
 
@@ -137,7 +143,7 @@ def test_an_instance_matched_in_both_paper_groups_is_listed_with_each_group(tmp_
 def test_vs_paper_files_only_for_grids_with_paper_instances(tmp_path, paper):
     table = pd.DataFrame([summary_row("T500R50", s, t, d) for s, t, d in
                           (("auction", 0.005, 14.0), ("lrca", 0.0095, 14.0), ("cbba", 1.2, 14.3))], columns=COLUMNS)
-    written = write_table1_vs_paper(table, tmp_path / "grid-vs-paper", "grid")
+    written = write_table1_vs_paper(table, tmp_path, "grid")
     assert [p.name for p in written] == ["grid-vs-paper.csv", "grid-vs-paper.md"]
     text = written[1].read_text()
     assert "| T500R50 | auction | 1.18 ± 0.11 |" in text and "14.52 ± 1.34" in text
@@ -145,7 +151,7 @@ def test_vs_paper_files_only_for_grids_with_paper_instances(tmp_path, paper):
     assert "Table I instances not in this run" in text and "T200R20" in text
     assert pd.read_csv(written[0])["time_ratio"].notna().all()
     other = pd.DataFrame([summary_row("T30R5", "auction", 0.001, 12.5)], columns=COLUMNS)
-    assert write_table1_vs_paper(other, tmp_path / "small-vs-paper", "small") == []
+    assert write_table1_vs_paper(other, tmp_path, "small") == []
     assert not (tmp_path / "small-vs-paper.md").exists()
 
 

@@ -6,7 +6,7 @@ shared shortcut smoothing (:func:`~mrtpp.planning.smoothing.shortcut`).
 
 One iteration: sample a point uniformly in the map bounds (the goal itself with probability
 ``goal_bias``); steer from its nearest tree node by at most ``step_m``; keep the new node when the
-closed segment touches no collision polygon (the shared test of reference-behaviour section 1; the tree
+closed segment touches no collision polygon (the closed test of the shared collision model; the tree
 starts at a free point, so a segment that touches no edge ends at a free point); choose as its parent
 the node within the rewiring radius that gives it the shortest path from the start; rewire the other
 nodes within that radius through it when that shortens their path, updating the costs of their

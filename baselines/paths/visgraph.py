@@ -4,7 +4,7 @@ What it computes
     For a start ``s`` and a goal ``g``, the shortest polyline from ``s`` to ``g`` whose interior
     vertices are waypoints of :class:`~mrtpp.planning.collision.CollisionModel` (the convex obstacle
     vertices moved out past the collision polygons, paper Section IV-A) and each of whose segments
-    passes the model's closed collision test (reference-behaviour section 1). The graph nodes are
+    passes the model's closed collision test (docs/reference-mode.md, 'Collision model'). The graph nodes are
     the usable waypoints that are themselves free, one per distinct position: a waypoint inside or
     on another obstacle's collision polygon cannot be reached by a free segment from a free point,
     so dropping it loses no path.

@@ -21,9 +21,9 @@ The rounds stop when one changes nothing (converged: every robot agrees on every
 state repeats (below), at the usable share of the time limit, or after ``max_rounds``. Routes are the
 paths.
 
-**Profiles.** ``cbba`` (paper profile) bids unwarped, as the released code (reference-behaviour
-section 5); ``cbba-warped`` bids with the warping below and always converges. Both keep the over-limit
-rule (last paragraph).
+**Profiles.** ``cbba`` (paper profile) bids unwarped, as the released code (docs/reference-mode.md,
+'Paper profiles of the baselines'); ``cbba-warped`` bids with the warping below and always converges.
+Both keep the over-limit rule (last paragraph).
 
 **A repeated state ends the run** (``stop_on_repeat``, on in both profiles). A round maps the bundles,
 paths, winners and winning bids to the next ones; the time stamps add nothing, as after every round of

@@ -1,6 +1,6 @@
 """LKH-3 baseline of Table I (Section V): the problem as one asymmetric distance-constrained VRP.
 
-The transform (reference-behaviour section 5) builds ``TYPE : ADCVRP`` over ``2R + T + 1`` nodes: a
+The released adapter's transform builds ``TYPE : ADCVRP`` over ``2R + T + 1`` nodes: a
 virtual depot (node 1), one start node ``s_i`` per robot (entered only from the virtual depot), the
 task nodes, and one return node ``e_i`` per robot (task to ``e_i`` costs ``C_tr[j, i]``). ``s_i`` to a
 task costs ``C_rt[i, j]``, tasks between themselves ``C_t``, ``s_i`` to ``e_i`` 0 (an idle robot), and

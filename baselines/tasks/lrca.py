@@ -9,7 +9,7 @@ routes except where floating-point ties fall differently.
 
 In default mode it applies the same ``D_max`` rule as the auction (x0.1 when the task plus the way
 back exceeds ``D_max``); in ``compat="reference"`` mode, like the released code, it has no distance
-limit at all and works in kilometres rounded to 5 decimals.
+limit at all and works in kilometres rounded to 5 decimals (docs/reference-mode.md, 'LRCA').
 """
 
 from __future__ import annotations

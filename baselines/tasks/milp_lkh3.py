@@ -1,7 +1,7 @@
 """MILP + LKH-3 baseline of Table I (Section V): a bottleneck assignment, then one TSP per robot.
 
 Stage 1 assigns every task to a robot so that the longest depot-to-task leg is as short as possible
-(reference-behaviour section 5):
+(the paper profile: docs/reference-mode.md, 'Paper profiles of the baselines'):
 
     minimise z  subject to  sum_i x[i, j] = 1           for every task j
                             sum_i C_rt[i, j] x[i, j] <= z for every task j

@@ -6,8 +6,9 @@ Arc costs are integer metres from ``C_rt``, ``C_t`` and ``C_tr``. A depot's star
 an empty route is free. A unit-demand dimension with each robot's ``max_tasks`` as capacity bounds the
 route sizes.
 
-* ``ortools`` (paper profile, reference-behaviour section 5): minimise the total distance,
-  PARALLEL_CHEAPEST_INSERTION, TABU_SEARCH, ``solution_limit = 100``, bounded by the failure limit.
+* ``ortools`` (paper profile; docs/reference-mode.md, 'Paper profiles of the baselines'): minimise the
+  total distance, PARALLEL_CHEAPEST_INSERTION, TABU_SEARCH, ``solution_limit = 100``, bounded by the
+  failure limit.
   ``compat="reference"`` (setting ``truncated_km``) hands OR-Tools the costs the released adapter did:
   kilometres, truncated to integers by OR-Tools' integer callback (0 to 6 on the large map), so every
   arc under a kilometre is free and the search sees only whole kilometres. The default keeps integer

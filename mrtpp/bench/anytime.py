@@ -1,6 +1,6 @@
-"""Quality against time (issue 17): the anytime baselines at several budgets beside the auction.
+"""Quality against time: the anytime baselines at several budgets beside the auction.
 
-``scenarios/anytime.toml`` names a benchmark grid (its map, planner, problem parameters and failure
+``mrtpp/scenarios/anytime.toml`` names a benchmark grid (its map, planner, problem parameters and failure
 limit: Table I's), the draws (trial 0 of some of its instances, the same problems and cached cost
 matrices as ``mrtpp reproduce table1``), the search budgets and seeds of the anytime solvers, and the
 solvers shown beside them, which run once per draw (seed 0; those not registered are left out).
@@ -24,7 +24,8 @@ from mrtpp import registry
 from mrtpp.bench.config import BenchConfig, Group, SolverEntry, load_config, read_scenario
 from mrtpp.bench.executors import LocalExecutor
 from mrtpp.bench.isolation import SolveOutcome
-from mrtpp.bench.runner import Job, machine, make_row, pending_jobs, versions
+from mrtpp.bench.runner import Job, make_row, pending_jobs
+from mrtpp.provenance import machine, versions
 from mrtpp.bench.scaling import Records
 from mrtpp.errors import InputError
 from mrtpp.scenario import parse_spec
@@ -34,7 +35,7 @@ Note = Callable[[str], None]
 
 @dataclass(frozen=True)
 class AnytimeConfig:
-    """What ``scenarios/anytime.toml`` says (see the module docstring).
+    """What ``mrtpp/scenarios/anytime.toml`` says (see the module docstring).
 
     Attributes
     ----------
@@ -58,7 +59,7 @@ _KEYS = {"grid", "instances", "budgets_s", "seeds", "anytime", "beside"}
 
 
 def load_anytime(path: str | Path) -> AnytimeConfig:
-    """Read an anytime scenario; a bare name such as ``anytime`` means ``scenarios/anytime.toml``."""
+    """Read an anytime scenario; a bare name such as ``anytime`` means ``mrtpp/scenarios/anytime.toml``."""
     path, data = read_scenario(path)
     unknown = sorted(set(data) - _KEYS)
     if unknown:

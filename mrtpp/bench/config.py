@@ -1,4 +1,4 @@
-"""Benchmark grids: ``scenarios/*.toml`` files and the options of ``mrtpp bench``.
+"""Benchmark grids: ``mrtpp/scenarios/*.toml`` files and the options of ``mrtpp bench``.
 
 A grid is the map, the planner that builds the cost matrices, the problem parameters (Section V-B: 15
 tasks and 15 km per robot, discount 0.95, bids in km), the failure limit and its penalty (600 s, 30 km),
@@ -20,11 +20,11 @@ from pathlib import Path
 from functools import lru_cache
 
 from mrtpp import registry
+from mrtpp.data_files import SCENARIO_DIR
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map, map_to_dict
 from mrtpp.scenario import derive_seed, draw_instance, parse_spec
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 BUDGET_SHARE_OF_LIMIT = 0.8  # a budget not given on the command line is fitted to at most this share of the limit
 IDENTITY_FIELDS = ("map", "planner", "robot_radius_m", "time_limit_s", "budget_s", "penalty_m", "max_tasks",
                    "max_distance_m", "discount", "distance_unit_m")
@@ -115,7 +115,7 @@ _SCALARS = {"name": str, "map": str, "planner": str, "robot_radius_m": float, "t
 
 def read_scenario(path: str | Path) -> tuple[Path, dict]:
     """The path and parsed TOML of a scenario file; a bare name such as ``table1`` means
-    ``scenarios/table1.toml``. An unreadable or malformed file is an :class:`InputError`."""
+    ``mrtpp/scenarios/table1.toml``. An unreadable or malformed file is an :class:`InputError`."""
     path = Path(path)
     if not path.suffix and not path.exists():
         path = SCENARIO_DIR / f"{path}.toml"

@@ -1,6 +1,6 @@
 """The path-planner experiment of the paper's Fig. 3 (Section V-A): time and length per planner and map.
 
-For every map of the scenario (``scenarios/paths.toml``): draw ``tests`` seeded start/goal pairs
+For every map of the scenario (``mrtpp/scenarios/paths.toml``): draw ``tests`` seeded start/goal pairs
 uniformly in the free part of the map's task area, keeping the pairs the exact planner connects (the
 same pairs for every planner); then, planner by planner, plan each pair alone and time the ``plan``
 call (after one untimed warm-up query; building the planner is not timed). The paper's rule: a query
@@ -46,14 +46,14 @@ import numpy as np
 import pandas as pd
 
 from mrtpp import registry
+from mrtpp.data_files import SCENARIO_DIR
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map, map_to_dict
 from mrtpp.planning.cases import CASES_FORMAT
 from mrtpp.planning.check import ShapelyCollisionCheck
 from mrtpp.planning.collision import CollisionModel
+from mrtpp.report.files import output_path
 from mrtpp.report.vs_paper import write_paths_vs_paper
-
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 
 SUMMARY_COLUMNS = ["env", "planner", "tests", "time_ms_mean", "time_ms_median", "length_m_mean",
                    "failures", "over_optimum_pct_mean", "over_optimum_pct_max", "collisions",
@@ -104,7 +104,7 @@ class MapEntry:
 
 @dataclass(frozen=True)
 class PathsConfig:
-    """Everything that defines the experiment (see ``scenarios/paths.toml``)."""
+    """Everything that defines the experiment (see ``mrtpp/scenarios/paths.toml``)."""
 
     name: str
     maps: tuple[MapEntry, ...]
@@ -117,13 +117,13 @@ class PathsConfig:
 
 def load_paths_config(path: str | os.PathLike = "paths",
                       map_overrides: dict[str, str] | None = None) -> PathsConfig:
-    """Read a path-experiment scenario; a bare name such as ``paths`` means ``scenarios/paths.toml``.
+    """Read a path-experiment scenario; a bare name such as ``paths`` means ``mrtpp/scenarios/paths.toml``.
 
     Parameters
     ----------
     path : scenario file or bare name.
     map_overrides : ``{env: map spec}`` replacing the ``map`` of those entries, e.g.
-        ``{"large": "../shared/data/paper-large-map.json"}``.
+        ``{"large": "path/to/paper-large-map.json"}``.
 
     Raises
     ------
@@ -299,8 +299,8 @@ def _run_env(entry: MapEntry, config: PathsConfig, tests: int, out_dir: Path,
              progress: Progress | None) -> dict[str, pd.DataFrame]:
     """Run (or load) one map: its pairs and one raw table per planner."""
     pmap = load_map(entry.map)
-    meta_path = out_dir / f"{entry.env}.json"
-    cases_path = out_dir / f"{entry.env}-cases.json"
+    meta_path = output_path(out_dir, entry.env, ".json")
+    cases_path = output_path(out_dir, entry.env, "-cases.json")
     pairs_hash = _digest({"env": entry.env, "map": map_to_dict(pmap), "radius": entry.robot_radius_m,
                           "seed": config.seed, "tests": tests})
     meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
@@ -324,7 +324,7 @@ def _run_env(entry: MapEntry, config: PathsConfig, tests: int, out_dir: Path,
         kwargs = _planner_kwargs(name, entry, config)
         planner_hash = _digest({"pairs": pairs_hash, "planner": name, "kwargs": kwargs,
                                 "limit": config.time_limit_ms, "raw": RAW_VERSION})
-        raw_path = out_dir / f"{entry.env}-{name}.csv"
+        raw_path = output_path(out_dir, f"{entry.env}-{name}", ".csv")
         label = f"{entry.env}/{name}"
         if meta["planners"].get(name) == planner_hash and raw_path.exists():
             table = pd.read_csv(raw_path)
@@ -539,7 +539,7 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
 
 def report_footer(config: PathsConfig, tests: int, results_dir: str | os.PathLike) -> list[str]:
     """Markdown lines: the command that reproduces the run, the machine (with its load) and the versions."""
-    from mrtpp.bench.runner import machine, versions
+    from mrtpp.provenance import machine, versions
 
     maps = " ".join(f"--map {entry.env}={entry.map}" for entry in config.maps)
     host = machine()

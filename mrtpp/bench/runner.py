@@ -11,12 +11,9 @@ with its real distances. Rows are written by this (coordinating) process only, e
 from __future__ import annotations
 
 import json
-import os
-import platform
 import time
 from dataclasses import dataclass
 from datetime import datetime, timezone
-from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
@@ -28,11 +25,9 @@ from mrtpp.bounds import lower_bound_m
 from mrtpp.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.problem import Problem, Solution, evaluate
+from mrtpp.provenance import machine, versions
 from mrtpp.scenario import derive_seed, draw_instance
 from mrtpp.solver import NO_CONVERGENCE
-
-_PACKAGES = ("mrtpp", "numpy", "numba", "scipy", "shapely", "ortools", "elkai", "highspy", "gurobipy")
-
 
 @dataclass
 class Job:
@@ -59,35 +54,6 @@ class Job:
 def solver_label(entry: SolverEntry, settings: dict) -> str:
     """``label`` with its settings, e.g. ``lkh3-minmax {"budget_s": 10.0}`` (who found a best-known)."""
     return f"{entry.label} {json.dumps(settings, sort_keys=True)}" if settings else entry.label
-
-
-def versions() -> dict:
-    """Installed versions of the packages that shape results and timings."""
-    found = {}
-    for name in _PACKAGES:
-        try:
-            found[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            continue
-    found["python"] = platform.python_version()
-    return found
-
-
-def machine() -> dict:
-    """The machine a run happened on."""
-    return {"node": platform.node(), "system": platform.system(), "machine": platform.machine(),
-            "processor": _cpu_model(), "cpus": os.cpu_count()}
-
-
-def _cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as cpuinfo:
-            for line in cpuinfo:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def pending_jobs(

@@ -1,6 +1,6 @@
-"""The scaling study (issue 15): how far each method goes past the paper's sizes, and what it costs.
+"""The scaling study: how far each method goes past the paper's sizes, and what it costs.
 
-For every size of ``scenarios/scaling.toml`` (T100R10 to T5000R500 on the large map, one draw each):
+For every size of ``mrtpp/scenarios/scaling.toml`` (T100R10 to T5000R500 on the large map, one draw each):
 
 * the cost matrices are built once with each of :data:`MATRIX_PLANNERS`, each build in a fresh
   (spawned) process that does nothing else, so its peak resident memory is the builder's; the build
@@ -36,7 +36,8 @@ from mrtpp import registry
 from mrtpp.bench.config import BenchConfig, Group, SolverEntry, load_config, with_overrides
 from mrtpp.bench.executors import LocalExecutor
 from mrtpp.bench.isolation import SolveOutcome
-from mrtpp.bench.runner import Job, machine, make_row, pending_jobs, versions
+from mrtpp.bench.runner import Job, make_row, pending_jobs
+from mrtpp.provenance import machine, versions
 from mrtpp.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.problem import Problem, Solution, evaluate
@@ -54,7 +55,7 @@ Note = Callable[[str], None]
 
 
 def scaling_config(time_limit_s: float | None = None, budget_s: float | None = None) -> BenchConfig:
-    """``scenarios/scaling.toml`` with the registered :data:`OPTIONAL_SOLVERS` and any override."""
+    """``mrtpp/scenarios/scaling.toml`` with the registered :data:`OPTIONAL_SOLVERS` and any override."""
     config = load_config("scaling")
     extra = tuple(SolverEntry(name, name) for name in OPTIONAL_SOLVERS
                   if name in registry.TASK_SOLVERS and name not in {e.name for e in config.solvers})

@@ -2,7 +2,7 @@
 
 The maps are in the spirit of the paper's (Section V): the Table-I map's layout (Section V-B) and the
 Fig. 3 medium and small maps (Section V-A); :func:`generate_map` with the seeds in
-:data:`mrtpp.maps.model.BUILTIN_SEEDS` rebuilds the files in ``scenarios/maps/`` byte for byte.
+:data:`mrtpp.maps.model.BUILTIN_SEEDS` rebuilds the files in ``mrtpp/scenarios/maps/`` byte for byte.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ Table-I instances (Section V-B) draw tasks in a task area and robot depots in a 
 experiment of Fig. 3 (Section V-A) uses a small (32 x 32 m), a medium (256 x 256 m) and a large
 (6000 x 4000 m) map. The built-in maps ``large``, ``medium`` and ``small`` are the project's own, made by
 :func:`mrtpp.maps.generator.generate_map` with the seeds in :data:`BUILTIN_SEEDS` and stored in
-``scenarios/maps/``; the paper's maps load from their files like any other map.
+``mrtpp/scenarios/maps/``; the paper's maps load from their files like any other map.
 """
 
 from __future__ import annotations
@@ -20,10 +20,11 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
+from mrtpp.data_files import SCENARIO_DIR
 from mrtpp.errors import InputError, shown
 
 FORMAT = "mrtpp-map/1"
-MAPS_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "maps"
+MAPS_DIR = SCENARIO_DIR / "maps"
 
 BUILTIN_SEEDS: dict[str, int] = {"large": 7, "medium": 2, "small": 2}
 """Generator seed of each built-in map: ``generate_map(name, BUILTIN_SEEDS[name])`` rebuilds its file."""
@@ -31,7 +32,7 @@ BUILTIN_SEEDS: dict[str, int] = {"large": 7, "medium": 2, "small": 2}
 ROBOT_RADIUS_M: dict[str, float] = {"large": 2.5, "medium": 0.5, "small": 0.25}
 """Robot radius each built-in map is made for (its free space is connected for it).
 
-The released implementation uses ``r = 2.5 m`` on the large map (reference-behaviour section 1). The
+The released implementation uses ``r = 2.5 m`` on the large map. The
 paper names no radius for the Fig. 3 path experiment, only grid resolutions of 0.25, 0.5 and 5 m for
 the small, medium and large maps; the small and medium radii here equal their resolution.
 """

@@ -73,7 +73,7 @@ def evaluate(
 
 @neural_astar_app.command("timing")
 def timing(
-    env: str = typer.Option(..., "--env", help="A map of scenarios/paths.toml (small, medium, large)."),
+    env: str = typer.Option(..., "--env", help="A map of mrtpp/scenarios/paths.toml (small, medium, large)."),
     map_spec: str = typer.Option("", "--map", help="Another map for that env (default: the scenario's)."),
     queries: int = typer.Option(100, "--queries", help="Seeded start/goal pairs (the first of Fig. 3's)."),
     full_repeats: int = typer.Option(3, "--full-repeats", help="Whole-grid encodings to time."),
@@ -98,7 +98,7 @@ def timing(
     config = load_paths_config("paths", map_overrides={env: map_spec} if map_spec else None)
     entry = next((e for e in config.maps if e.env == env), None)
     if entry is None:
-        raise typer.BadParameter(f"no env '{env}' in scenarios/paths.toml")
+        raise typer.BadParameter(f"no env '{env}' in mrtpp/scenarios/paths.toml")
     pmap = load_map(entry.map)
     exact = registry.path_planner("exact")(pmap, robot_radius_m=entry.robot_radius_m)
     starts, goals, _ = draw_pairs(pmap, exact.model, exact, queries, config.seed, env)

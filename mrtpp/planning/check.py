@@ -2,7 +2,7 @@
 
 It rebuilds the collision polygons with shapely's own mitred buffer (not :mod:`mrtpp.geometry`), so a
 bug in the planners' collision model cannot hide itself. Touching a collision polygon counts as a
-collision, as in reference-behaviour section 1.
+collision, as in the planners' model (docs/reference-mode.md, 'Collision model').
 """
 
 from __future__ import annotations

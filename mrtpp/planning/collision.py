@@ -1,4 +1,4 @@
-"""The collision model every path planner shares (paper Section IV-A, reference-behaviour section 1).
+"""The collision model every path planner shares (paper Section IV-A; docs/reference-mode.md, 'Collision model').
 
 Obstacles are inflated for a disc robot of radius ``r`` with a margin ``e = min(r / 5, 1.2)``:
 collision polygons are the mitred offsets by ``c = r + 2e``; waypoint candidates are the convex vertices

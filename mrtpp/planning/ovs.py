@@ -6,8 +6,8 @@ proposal farthest from the line ``p -> t`` wins (eq. 7). A winner visible from `
 path node; a hidden one becomes a sub-goal ``t`` and the search repeats without moving (Algorithm 1,
 lines 8-14). The path is then shortcut-smoothed.
 
-This module reproduces the authors' released implementation (reference-behaviour section 2). Where
-that code differs from or adds to the paper's text:
+This module reproduces the authors' released implementation (docs/reference-mode.md, 'OVS: search',
+step by step). Where that code differs from or adds to the paper's text:
 
 - Obstacles are inflated by ``c = r + 2e`` (``e = min(r / 5, 1.2)``), not by ``r``; candidates are the
   convex corners of that inflation pushed ``e`` further along their bisectors, inside the bounds.

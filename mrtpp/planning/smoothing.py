@@ -1,4 +1,4 @@
-"""Shortcut smoothing shared by every path planner (reference-behaviour section 2, step 5).
+"""Shortcut smoothing shared by every path planner (docs/reference-mode.md, 'OVS: smoothing').
 
 From the first node, jump to the farthest later node that is visible (the closed segment touches no
 collision polygon), and repeat from there. The paper applies "the same smoothing process" to every

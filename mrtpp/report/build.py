@@ -7,7 +7,9 @@ from pathlib import Path
 
 from mrtpp import registry
 from mrtpp.bench.config import BenchConfig
+from mrtpp.best_known import BestKnown, attribution_line
 from mrtpp.maps import load_map
+from mrtpp.report.files import output_path
 from mrtpp.report.plots import plot_groups, plot_routes, plot_tradeoff
 from mrtpp.scenario import draw_instance
 from mrtpp.report.tables import summarise, write_tables
@@ -33,11 +35,12 @@ def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
     return picked
 
 
-def provenance(config: BenchConfig, rows: list[dict]) -> str:
-    """Markdown lines naming the grid's settings and the machines and versions its runs ran on."""
+def provenance(config: BenchConfig, rows: list[dict], name: str | None = None) -> str:
+    """Markdown lines naming the grid (``name``, as stored; else ``config.name``), its settings and the
+    machines and versions its runs ran on."""
     machines = {(m.get("processor") or m.get("machine", "?"), m.get("cpus")) for m in (r["machine"] for r in rows)}
     versions = {tuple(sorted(r["versions"].items())) for r in rows}
-    lines = [f"Grid `{config.name}`: map `{config.map}`, cost matrices by `{config.planner}`, {config.trials} "
+    lines = [f"Grid `{name or config.name}`: map `{config.map}`, cost matrices by `{config.planner}`, {config.trials} "
              f"trial(s), failure limit {config.time_limit_s:g} s (scored {config.penalty_m / 1000:g} km), "
              f"anytime budget {config.budget_s:g} s, {config.max_tasks} tasks and "
              f"{config.max_distance_m / 1000:g} km per robot."]
@@ -51,24 +54,45 @@ def provenance(config: BenchConfig, rows: list[dict]) -> str:
     return "\n\n".join(lines) + "\n"
 
 
+def best_known_attribution(rows: list[dict], best_known: dict[str, BestKnown]) -> str:
+    """The sentence naming who found the best-known solutions of the draws of ``rows`` (one grid's).
+
+    Also says on how many of those draws a feasible run of the grid itself reaches the best-known.
+    """
+    draws = {r["problem_hash"] for r in rows if r.get("problem_hash")}
+    reached = {r["problem_hash"] for r in rows if r.get("problem_hash") in best_known and r["status"] == "ok"
+               and r["max_distance_m"] <= best_known[r["problem_hash"]].max_distance_m * (1 + 1e-12)}
+    return attribution_line(best_known, draws, reached=len(reached))
+
+
 def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: str | Path,
-                 best_known_m: dict[str, float] | None = None) -> list[Path]:
+                 best_known_m: dict[str, float] | None = None,
+                 best_known: dict[str, BestKnown] | None = None) -> list[Path]:
     """Write ``<name>.csv``, ``<name>.md`` and ``<name>.png`` under ``results_dir``; return the paths.
 
-    Also ``<name>-tradeoff.png`` (time against largest route) and, for a grid with any of Table I's
-    instances, ``<name>-vs-paper.csv`` and ``.md`` (:mod:`mrtpp.report.vs_paper`).
+    Also ``<name>-tradeoff.png`` (time against largest route), ``<name>-routes.png`` and, for a grid with
+    any of Table I's instances, ``<name>-vs-paper.csv`` and ``.md`` (:mod:`mrtpp.report.vs_paper`). Every
+    file name is :func:`mrtpp.report.files.output_path` of ``name``.
 
-    ``best_known_m`` maps problem hashes to best-known largest routes (metres) for the gap columns.
+    ``best_known`` is the best-known table the gaps are taken from (the registry merged with the store,
+    :func:`mrtpp.best_known.offer_to_registry`); the markdown then names who found them
+    (:func:`best_known_attribution`). ``best_known_m`` instead maps problem hashes to best-known largest
+    routes (metres) for the gap columns only.
     """
     results_dir = Path(results_dir)
     mine = grid_rows(config, rows)
+    if best_known is not None:
+        best_known_m = {key: entry.max_distance_m for key, entry in best_known.items()}
     table = summarise(mine, [entry.label for entry in config.solvers], config.group_instances(), best_known_m)
-    written = list(write_tables(table, results_dir / name, provenance(config, mine)))
+    footer = provenance(config, mine, name)
+    if best_known is not None:
+        footer = best_known_attribution(mine, best_known) + "\n\n" + footer
+    written = list(write_tables(table, results_dir, name, footer))
     if not table.empty:
-        written.append(plot_groups(table, results_dir / f"{name}.png", name))
-        written.append(plot_tradeoff(table, results_dir / f"{name}-tradeoff.png", name))
-        written += write_table1_vs_paper(table, results_dir / f"{name}-vs-paper", name)
-        picture = plot_instance_routes(config, mine, results_dir / f"{name}-routes.png")
+        written.append(plot_groups(table, output_path(results_dir, name, ".png"), name))
+        written.append(plot_tradeoff(table, output_path(results_dir, name, "-tradeoff.png"), name))
+        written += write_table1_vs_paper(table, results_dir, name)
+        picture = plot_instance_routes(config, mine, output_path(results_dir, name, "-routes.png"))
         if picture is not None:
             written.append(picture)
     return written

@@ -1,7 +1,8 @@
 """Drawing polygon maps: obstacles, collision polygons, task and depot areas (Fig. 2 and Fig. 4 style).
 
-:func:`write_maps_figure` draws the paper's three maps (Section V-A and V-B) beside the project's
-built-in ones, as ``results/maps.png``.
+:func:`write_maps_figure` (``mrtpp maps figure``) draws the project's built-in maps, and above them the
+paper's three maps (Section V-A and V-B) from the folder it is given, as ``results/maps.png``. The
+paper's maps are not shipped with mrtpp.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.patches import Polygon as PolygonPatch, Rectangle  # noqa: E402
 
+from mrtpp.errors import InputError  # noqa: E402
 from mrtpp.maps import (  # noqa: E402
     ROBOT_RADIUS_M,
     PolygonMap,
@@ -24,8 +26,6 @@ from mrtpp.maps import (  # noqa: E402
     load_map,
 )
 from mrtpp.planning.collision import CollisionModel  # noqa: E402
-
-PAPER_DATA_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "data"
 
 _OBSTACLE = "#4d4d4d"
 _COLLISION = "#c9c9c9"
@@ -72,26 +72,33 @@ def _title(label: str, pmap: PolygonMap) -> str:
     return f"{label}: {len(pmap.obstacles)} obstacles, {100 * covered_fraction(pmap):.1f}% covered"
 
 
-def write_maps_figure(out_png: str | Path, paper_dir: str | Path | None = PAPER_DATA_DIR) -> Path:
-    """Draw the paper's three maps (when ``paper_dir`` holds them) above the project's built-in maps.
+def write_maps_figure(out_png: str | Path, paper_dir: str | Path | None = None) -> Path:
+    """Draw the project's built-in maps, with the paper's three maps above them when ``paper_dir`` is given.
 
     Parameters
     ----------
     out_png : PNG file to write (``results/maps.png`` in the repository).
-    paper_dir : folder with ``paper-{large,medium,small}-map.json``; ``None`` or a missing folder
-        draws only the built-in maps.
+    paper_dir : folder with ``paper-{large,medium,small}-map.json`` (they are not
+        distributed with mrtpp); ``None`` draws only the built-in maps.
 
     Returns
     -------
     The path written.
+
+    Raises
+    ------
+    InputError
+        When ``paper_dir`` is given but lacks one of the three map files.
     """
     names = builtin_map_names()
     rows: list[list[tuple[str, PolygonMap, float]]] = []
     if paper_dir is not None:
         files = [Path(paper_dir) / f"paper-{name}-map.json" for name in names]
-        if all(f.is_file() for f in files):
-            rows.append([(f"paper {name}", load_map(f), ROBOT_RADIUS_M[name])
-                         for name, f in zip(names, files)])
+        missing = [f for f in files if not f.is_file()]
+        if missing:
+            raise InputError(f"{missing[0]}: no such file (the paper's maps are not shipped with mrtpp; "
+                             f"give the folder holding paper-{{large,medium,small}}-map.json)")
+        rows.append([(f"paper {name}", load_map(f), ROBOT_RADIUS_M[name]) for name, f in zip(names, files)])
     rows.append([(f"mrtpp {name}", load_map(name), ROBOT_RADIUS_M[name]) for name in names])
     fig, axes = plt.subplots(len(rows), len(names), figsize=(6 * len(names), 4.6 * len(rows)), squeeze=False)
     for row, ax_row in zip(rows, axes):

@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mrtpp.report.files import output_path
+
 COLUMNS = ["group", "instance", "solver", "trials", "time_s_mean", "time_s_std", "dist_km_mean",
            "dist_km_std", "lb_km_mean", "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "timeouts",
            "crashes", "infeasible"]
@@ -194,11 +196,13 @@ def overall_markdown(lines: pd.DataFrame) -> str:
             "only where some run is not infeasible); run counts are summed. Lines by largest route.\n")
 
 
-def write_tables(table: pd.DataFrame, stem: str | Path, footer: str = "") -> tuple[Path, Path]:
-    """Write ``<stem>.csv`` and ``<stem>.md`` (with ``footer`` markdown after the tables)."""
-    stem = Path(stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
+def write_tables(table: pd.DataFrame, out_dir: str | Path, name: str, footer: str = "") -> tuple[Path, Path]:
+    """Write ``<name>.csv`` and ``<name>.md`` under ``out_dir`` (with ``footer`` markdown after the tables).
+
+    File names come from :func:`mrtpp.report.files.output_path` (the whole grid name, made safe).
+    """
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    csv_path, md_path = output_path(out_dir, name, ".csv"), output_path(out_dir, name, ".md")
     table.to_csv(csv_path, index=False, float_format="%.6g")
     md_path.write_text(to_markdown(table) + ("\n" + footer if footer else ""))
     return csv_path, md_path

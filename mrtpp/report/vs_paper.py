@@ -1,6 +1,6 @@
 """Our runs next to the paper's published figures, and the paper's claims checked on our numbers.
 
-The paper's Table I (Section V-B) and Fig. 3 (Section V-A) are data files in ``scenarios/paper/``.
+The paper's Table I (Section V-B) and Fig. 3 (Section V-A) are data files in ``mrtpp/scenarios/paper/``.
 For a task grid whose instances include Table I's, :func:`write_table1_vs_paper` writes
 ``<grid>-vs-paper.csv`` (per instance and solver: the paper's time and largest route, ours, the
 ratios ours / paper, and whether our mean lies beyond the paper's std) and ``<grid>-vs-paper.md`` (the
@@ -25,9 +25,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mrtpp.data_files import SCENARIO_DIR
 from mrtpp.errors import InputError
+from mrtpp.report.files import output_path
 
-PAPER_DIR = Path(__file__).resolve().parents[2] / "scenarios" / "paper"
+PAPER_DIR = SCENARIO_DIR / "paper"
 
 TABLE1_FIELDS = {"group": str, "instance": str, "solver": str, "time_s_mean": float, "time_s_std": float,
                  "dist_km_mean": float, "dist_km_std": float}
@@ -128,7 +130,7 @@ def load_paper_table1(path: str | Path | None = None) -> pd.DataFrame:
     """The paper's Table I (Section V-B): one row per group, instance and solver (our solver names).
 
     Columns ``group, instance, solver, time_s_mean, time_s_std, dist_km_mean, dist_km_std`` (seconds,
-    kilometres). ``path`` defaults to ``scenarios/paper/table1.csv``.
+    kilometres). ``path`` defaults to ``mrtpp/scenarios/paper/table1.csv``.
     """
     return _read_paper_csv(Path(path) if path else PAPER_DIR / "table1.csv", TABLE1_FIELDS)
 
@@ -136,7 +138,7 @@ def load_paper_table1(path: str | Path | None = None) -> pd.DataFrame:
 def load_paper_fig3(path: str | Path | None = None) -> pd.DataFrame:
     """The paper's Fig. 3 (Section V-A): ``env, planner, time_ms_mean, length_m_mean`` (ms, metres).
 
-    ``path`` defaults to ``scenarios/paper/fig3.csv``.
+    ``path`` defaults to ``mrtpp/scenarios/paper/fig3.csv``.
     """
     return _read_paper_csv(Path(path) if path else PAPER_DIR / "fig3.csv", FIG3_FIELDS)
 
@@ -533,18 +535,18 @@ def table1_markdown(grid: str, table: pd.DataFrame, paper: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def write_table1_vs_paper(table: pd.DataFrame, stem: str | Path, grid: str,
+def write_table1_vs_paper(table: pd.DataFrame, out_dir: str | Path, grid: str,
                           paper: pd.DataFrame | None = None) -> list[Path]:
-    """Write ``<stem>.csv`` and ``<stem>.md`` when ``table`` has any of Table I's instances.
+    """Write ``<grid>-vs-paper.csv`` and ``.md`` under ``out_dir`` when ``table`` has any of Table I's instances.
 
+    File names come from :func:`mrtpp.report.files.output_path` (the whole grid name, made safe).
     Returns the paths written, or an empty list for a grid without paper instances (nothing written).
     """
     paper = load_paper_table1() if paper is None else paper
     if table.empty or not table["instance"].isin(paper["instance"]).any():
         return []
-    stem = Path(stem)
-    stem.parent.mkdir(parents=True, exist_ok=True)
-    csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    csv_path, md_path = output_path(out_dir, grid, "-vs-paper.csv"), output_path(out_dir, grid, "-vs-paper.md")
     compare_table1(table, paper).to_csv(csv_path, index=False, float_format="%.6g")
     md_path.write_text(table1_markdown(grid, table, paper))
     return [csv_path, md_path]

@@ -1,0 +1,130 @@
+"""One ``mrtpp perf`` run: which trees to time, the measurement, the second look, the verdict.
+
+Three kinds of run: the working tree alone (medians only); ``--check FILE``, the working tree beside the
+revision a baseline file names, quality figures against the file's; ``--against REV``, beside any
+revision of the history, quality figures against that revision's own, measured in the same run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import mrtpp
+from mrtpp.errors import InputError
+from mrtpp.perf import revisions
+from mrtpp.perf.check import (BASELINE, DEFAULT_TOLERANCE, TESTED, Baseline, check, confirm_slowdowns,
+                              result_document, save_baseline, summarise)
+from mrtpp.perf.workers import check_trees, measure
+from mrtpp.provenance import machine, versions
+
+
+@dataclass
+class PerfRun:
+    """A finished run: the ``mrtpp-perf/2`` document, the regressions (empty = pass) and notes to show.
+
+    ``revision`` is the commit judged against (None: nothing judged); ``side_by_side`` says whether its
+    workloads were timed in this run.
+    """
+
+    document: dict
+    problems: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    revision: str | None = None
+    side_by_side: bool = False
+
+
+def _quality(samples: dict, label: str) -> dict[str, float]:
+    figures: dict[str, float] = {}
+    for entry in samples.values():
+        figures.update(entry.quality.get(label, {}))
+    return figures
+
+
+def run_perf(quick: bool, *, baseline: Baseline | None = None, against: str | None = None,
+             tolerance: float = DEFAULT_TOLERANCE, progress: Callable[[str], None] | None = None) -> PerfRun:
+    """Time the working tree, beside ``baseline.revision`` or ``against`` when given (not both).
+
+    Raises
+    ------
+    InputError
+        No git checkout or history for a comparison, or a revision without perf workloads.
+    """
+    if baseline is not None and against is not None:
+        raise InputError("give --check or --against, not both")
+    say = progress or (lambda text: None)
+    revision = baseline.revision if baseline is not None else against
+    if baseline is not None:
+        try:
+            revisions.resolve(revisions.checkout_root(), baseline.revision)
+        except revisions.HistoryUnavailable as err:
+            return _quality_only(quick, baseline, str(err), say)
+    if revision is None:
+        tested_root = Path(mrtpp.__file__).resolve().parents[1]
+        trees = {TESTED: tested_root}
+        described = {TESTED: {"path": str(tested_root)}}
+    else:
+        tested_root = revisions.checkout_root()
+        commit = revisions.resolve(tested_root, revision)
+        say(f"extracting revision {commit[:12]}")
+        trees = {TESTED: tested_root, BASELINE: revisions.extract(tested_root, commit)}
+        described = {TESTED: {"path": str(tested_root), "head": revisions.resolve(tested_root, "HEAD"),
+                              "code_committed": revisions.code_is_committed(tested_root)},
+                     BASELINE: {"revision": commit, "path": str(trees[BASELINE])}}
+    check_trees(trees)
+    measured = measure(trees, quick, progress=say)
+    samples = measured.samples
+    metrics = {name: summarise(entry) for name, entry in samples.items()}
+    quality = _quality(samples, TESTED)
+    provenance = {"machine": machine(), "versions": versions()}
+    if revision is None:
+        return PerfRun(result_document(metrics, quality, quick, described, provenance))
+
+    def remeasure(names: set[str]) -> dict[str, dict]:
+        say(f"measuring again: {', '.join(sorted(names))}")
+        again = measure(trees, quick, only=names, progress=say)
+        return {name: summarise(entry) for name, entry in again.samples.items()}
+
+    metrics = confirm_slowdowns(metrics, remeasure, tolerance)
+    revision_quality = _quality(samples, BASELINE)
+    expected = baseline.quality if baseline is not None else revision_quality
+    notes = []
+    if baseline is not None:
+        differing = sorted(name for name, figure in baseline.quality.items()
+                           if name in revision_quality and revision_quality[name] != figure)
+        if differing:
+            notes.append(f"revision {commit[:12]} itself now gives other quality figures than the baseline file "
+                         f"({', '.join(differing)}): the environment changes results")
+    baseline_only = sorted(set(measured.offered[BASELINE]) - set(measured.offered[TESTED]))
+    problems = check(metrics, quality, expected, baseline_only, tolerance, commit)
+    document = result_document(metrics, quality, quick, described, provenance)
+    document["baseline_quality"] = revision_quality
+    return PerfRun(document, problems, notes, revision=commit, side_by_side=True)
+
+
+def _quality_only(quick: bool, baseline: Baseline, reason: str, say: Callable[[str], None]) -> PerfRun:
+    """Without the baseline's revision at hand: the working tree alone, its quality figures checked."""
+    alone = run_perf(quick, progress=say)
+    problems = check({}, alone.document["quality"], baseline.quality)
+    note = f"{reason}: timings not compared, only the quality figures (against the baseline file)"
+    return PerfRun(alone.document, problems, [note], revision=baseline.revision)
+
+
+def save_current_baseline(path: str | Path, quick: bool = True,
+                          progress: Callable[[str], None] | None = None) -> tuple[Path, Baseline]:
+    """Write a baseline naming ``HEAD`` with the quality figures of its workloads, measured now.
+
+    Raises
+    ------
+    InputError
+        When the code in the working tree differs from ``HEAD`` (the file would name other code).
+    """
+    root = revisions.checkout_root()
+    if not revisions.code_is_committed(root):
+        raise InputError(f"{root}: {', '.join(revisions.CODE_PATHS)} differ from HEAD; commit first, so the "
+                         "baseline names the code it measured")
+    head = revisions.resolve(root, "HEAD")
+    finished = run_perf(quick, progress=progress)
+    baseline = Baseline(head, finished.document["quality"], finished.document["created"])
+    return save_baseline(path, baseline), baseline
