@@ -63,26 +63,31 @@ def test_the_ratio_is_the_median_of_the_paired_ratios():
     assert entry["repetitions"] == 3
 
 
-def test_a_slowdown_measured_again_counts_only_if_it_shows_again():
+def _samples(now_ms: list[float], then_ms: list[float], name: str = "auction_T200R20") -> Samples:
+    return Samples(name, "ms", True, {TESTED: [t / 1e3 for t in now_ms], BASELINE: [t / 1e3 for t in then_ms]})
+
+
+def test_a_slowdown_measured_again_is_judged_on_both_measurements_pooled():
     asked = []
 
     def remeasure(names, now_ms):
         asked.append(names)
-        return {"auction_T200R20": _metric(now_ms, 10.0)}
+        return {"auction_T200R20": _samples(now_ms, [10.0] * 3)}
 
-    fleeting = confirm_slowdowns({"auction_T200R20": _metric(15.0, 10.0)}, lambda names: remeasure(names, 9.0))
+    first = {"auction_T200R20": _samples([15.0, 15.0, 15.0], [10.0] * 3)}
+    fleeting = confirm_slowdowns(first, lambda names: remeasure(names, [9.0, 9.0, 10.0]))
     assert asked == [{"auction_T200R20"}] and slower(fleeting) == []
-    assert fleeting["auction_T200R20"]["measurements"] == 2
-    lasting = confirm_slowdowns({"auction_T200R20": _metric(15.0, 10.0)}, lambda names: remeasure(names, 16.0))
-    assert slower(lasting) == ["auction_T200R20"]
+    assert fleeting["auction_T200R20"]["measurements"] == 2 and fleeting["auction_T200R20"]["repetitions"] == 6
+    lasting = confirm_slowdowns(first, lambda names: remeasure(names, [14.0, 16.0, 15.0]))
+    assert slower(lasting) == ["auction_T200R20"] and lasting["auction_T200R20"]["ratio"] == pytest.approx(1.5)
 
 
 def test_nothing_is_measured_again_when_every_metric_is_within_tolerance():
     def remeasure(names):
         raise AssertionError(f"measured again: {names}")
 
-    metrics = {"a": _metric(11.0, 10.0)}
-    assert confirm_slowdowns(metrics, remeasure) is metrics
+    metrics = confirm_slowdowns({"a": _samples([11.0, 11.0], [10.0, 10.0], "a")}, remeasure)
+    assert metrics["a"]["ratio"] == pytest.approx(1.1) and "measurements" not in metrics["a"]
 
 
 def test_baseline_file_round_trip_and_clear_errors(tmp_path):

@@ -9,8 +9,8 @@ and the working tree's in one run on one machine (:mod:`mrtpp.perf.workers`, rep
 A metric's figure is the median over repetitions of the ratio working tree / revision; the check fails
 when it exceeds ``1 + tolerance``, or when a quality figure (path lengths on fixed pairs, the largest
 route of each deterministic solve) differs from the file's: speed may drift, results must not. A
-metric found too slow is measured once more, and the measurement with the lower ratio counts: a slow
-phase of a shared machine can outlast one metric's repetitions, a regression is slow both times.
+metric found too slow is measured once more and judged on both measurements pooled: pairing already
+cancels most of a slow phase of a shared machine, and a regression is slow both times.
 """
 
 from __future__ import annotations
@@ -106,20 +106,25 @@ def slower(metrics: dict[str, dict], tolerance: float = DEFAULT_TOLERANCE) -> li
             if entry["checked"] and "ratio" in entry and entry["ratio"] > 1.0 + tolerance]
 
 
-def confirm_slowdowns(metrics: dict[str, dict], remeasure: Callable[[set[str]], dict[str, dict]],
+def confirm_slowdowns(samples: dict[str, Samples], remeasure: Callable[[set[str]], dict[str, Samples]],
                       tolerance: float = DEFAULT_TOLERANCE) -> dict[str, dict]:
-    """``metrics`` with every metric :func:`slower` found measured once more; the lower ratio counts.
+    """Summaries of ``samples``, every metric :func:`slower` found measured once more and judged on both.
 
-    ``remeasure(names)`` returns summaries (:func:`summarise`) of those metrics from a new measurement.
+    ``remeasure(names)`` returns new :class:`Samples` of those metrics; a suspect's summary is that of
+    its two measurements pooled (twice the paired repetitions), so one unlucky phase of the machine
+    weighs half as much, and a real regression shows in both.
     """
+    metrics = {name: summarise(entry) for name, entry in samples.items()}
     suspects = slower(metrics, tolerance)
     if not suspects:
         return metrics
     again = remeasure(set(suspects))
-    confirmed = dict(metrics)
     for name in suspects:
-        confirmed[name] = dict(min(metrics[name], again[name], key=lambda entry: entry["ratio"]), measurements=2)
-    return confirmed
+        pooled = Samples(name, samples[name].unit, samples[name].checked,
+                         {label: seconds + again[name].seconds.get(label, [])
+                          for label, seconds in samples[name].seconds.items()}, samples[name].quality)
+        metrics[name] = dict(summarise(pooled), measurements=2)
+    return metrics
 
 
 def check(metrics: dict[str, dict], quality: dict[str, float], expected_quality: dict[str, float],

@@ -16,7 +16,7 @@ from mrtpp.errors import InputError
 from mrtpp.perf import revisions
 from mrtpp.perf.check import (BASELINE, DEFAULT_TOLERANCE, TESTED, Baseline, check, confirm_slowdowns,
                               result_document, save_baseline, summarise)
-from mrtpp.perf.workers import check_trees, measure
+from mrtpp.perf.workers import Samples, check_trees, measure
 from mrtpp.provenance import machine, versions
 
 
@@ -75,18 +75,17 @@ def run_perf(quick: bool, *, baseline: Baseline | None = None, against: str | No
     check_trees(trees)
     measured = measure(trees, quick, progress=say)
     samples = measured.samples
-    metrics = {name: summarise(entry) for name, entry in samples.items()}
     quality = _quality(samples, TESTED)
     provenance = {"machine": machine(), "versions": versions()}
     if revision is None:
+        metrics = {name: summarise(entry) for name, entry in samples.items()}
         return PerfRun(result_document(metrics, quality, quick, described, provenance))
 
-    def remeasure(names: set[str]) -> dict[str, dict]:
+    def remeasure(names: set[str]) -> dict[str, Samples]:
         say(f"measuring again: {', '.join(sorted(names))}")
-        again = measure(trees, quick, only=names, progress=say)
-        return {name: summarise(entry) for name, entry in again.samples.items()}
+        return measure(trees, quick, only=names, progress=say).samples
 
-    metrics = confirm_slowdowns(metrics, remeasure, tolerance)
+    metrics = confirm_slowdowns(samples, remeasure, tolerance)
     revision_quality = _quality(samples, BASELINE)
     expected = baseline.quality if baseline is not None else revision_quality
     notes = []

@@ -21,7 +21,11 @@ import numpy as np
 
 PERF_SEED = 20251214
 N_PAIRS = 200
-SOLVES_PER_SAMPLE = 5
+SOLVES_PER_SAMPLE = {("auction", "T200R20"): 60, ("lrca", "T200R20"): 30, ("auction", "T500R50"): 12,
+                     ("lrca", "T500R50"): 6, ("auction-ls", "T500R50"): 2}
+"""Solves timed together as one sample: about 50 ms each on the development machine, so that timer,
+scheduler and garbage-collector noise stays small against the sample (a few ms samples spread by 20 to
+40% between repetitions)."""
 HARNESS_RUNS = 10
 
 
@@ -109,7 +113,7 @@ def workloads() -> list[Workload]:
             return task_solver(solver)().solve(problem_for(spec), time_limit=600.0, seed=0)
 
         def run():
-            for _ in range(SOLVES_PER_SAMPLE):
+            for _ in range(SOLVES_PER_SAMPLE[solver, spec]):
                 solution = solve_once()
             return solution
 
@@ -118,7 +122,7 @@ def workloads() -> list[Workload]:
             return {f"{key}_{spec}_largest_m": round(evaluation.max_distance_m, 6)}
 
         return Workload(f"{key}_{spec}", "ms", lambda: problem_for(spec), run, quality, 15, 45,
-                        per=SOLVES_PER_SAMPLE)
+                        per=SOLVES_PER_SAMPLE[solver, spec])
 
     def harness_run():
         """``HARNESS_RUNS`` auction solves of T200R20 through the benchmark harness, one worker."""
