@@ -41,12 +41,10 @@ from typing import Callable
 import numpy as np
 from numba import njit, objmode, types
 
-from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution
+from mrtpp.solver import COMPAT_MODES, OVER_LIMIT_FACTOR, CompatSettings, TaskSolverBase, check_compat, warm_up_problem
 
-COMPAT_MODES = ("default", "reference")
 REVIEW_BID_GAP = 0.024  # a competitor within this bid of the winner is reviewed (LRCA [8])
-OVER_LIMIT_FACTOR = 0.1  # Algorithm 2, line 13
 REFERENCE_OVER_LIMIT_BID = 0.001  # released code, only when D_max < 1000 m
 REFERENCE_LIMIT_THRESHOLD_M = 1000.0
 REFERENCE_OK, REFERENCE_OVERFLOW, REFERENCE_CRASH = 0, 1, 2  # status of a reference-mode run
@@ -496,13 +494,6 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     return view
 
 
-def check_compat(solver: str, compat: str) -> str:
-    """``compat`` if it is a known mode, else :class:`InputError` naming the solver."""
-    if compat not in COMPAT_MODES:
-        raise InputError(f"{solver}: compat '{compat}': expected one of {', '.join(COMPAT_MODES)}")
-    return compat
-
-
 def run_auction(problem: Problem, default_bid: Callable[..., float], reference_bid: Callable[..., float],
                 compat: str) -> Solution:
     """Run the consensus loop with a bid rule (``BID_SIGNATURE``), in ``default`` or ``reference`` mode.
@@ -537,16 +528,7 @@ def run_auction(problem: Problem, default_bid: Callable[..., float], reference_b
     return Solution([routes[robot, :n_route[robot]].tolist() for robot in range(problem.n_robots)], info)
 
 
-def warm_up_problem() -> Problem:
-    """A tiny problem that exercises every kernel once (compilation or cache load before timing)."""
-    robots = np.array([[0.0, 0.0], [10.0, 0.0]])
-    tasks = np.array([[0.0, 5.0], [10.0, 5.0], [5.0, 10.0]])
-    C_rt = np.hypot(*(robots[:, None, :] - tasks[None, :, :]).transpose(2, 0, 1))
-    C_t = np.hypot(*(tasks[:, None, :] - tasks[None, :, :]).transpose(2, 0, 1))
-    return Problem.from_matrices("warm-up", robots, tasks, C_rt, C_t, C_rt.T, max_tasks=2)
-
-
-class AuctionSolver:
+class AuctionSolver(TaskSolverBase):
     """The proposed method (Section IV-B): memory-aware auction with the LRCA consensus.
 
     Parameters
@@ -558,9 +540,12 @@ class AuctionSolver:
     """
 
     name = "auction"
+    compat_modes = COMPAT_MODES
+    profiles = {"default": CompatSettings()}
 
-    def __init__(self, compat: str = "default") -> None:
-        self.compat = check_compat(self.name, compat)
+    def __init__(self, compat: str = "default", **settings) -> None:
+        super().__init__(compat=compat, **settings)  # any other setting is an unknown one
+        self.compat = self.settings.compat
 
     def solve(self, problem: Problem, *, time_limit: float = math.inf, seed: int = 0) -> Solution:
         """Assign and order every task; routes only (evaluate them with :func:`mrtpp.problem.evaluate`)."""

@@ -590,6 +590,7 @@ def _reproduce_scaling(time_limit_s: Optional[float], budget_s: Optional[float],
 def _reproduce_paths(tests: Optional[int], maps: list[str], results_dir: Path) -> None:
     """Fig. 3: every path planner on the same seeded pairs of each map; exit 1 if a path collided."""
     from mrtpp.bench.paths import load_paths_config, paths_markdown, run_paths_experiment
+    from mrtpp.report.paths import write_paths_report
 
     overrides = {}
     for item in maps:
@@ -607,6 +608,7 @@ def _reproduce_paths(tests: Optional[int], maps: list[str], results_dir: Path) -
             bar.update(tasks[label], completed=done, total=total)
 
         table = run_paths_experiment(config, results_dir, tests=tests, progress=progress)
+    write_paths_report(table, results_dir, config)
     out.print(paths_markdown(table))
     out.print(f"wrote {results_dir / 'paths.csv'}, {results_dir / 'paths.md'}, {results_dir / 'paths.png'}")
     if int(table["collisions"].sum()) > 0:
@@ -831,8 +833,9 @@ def perf(
             raise typer.Exit(1)
         metrics, quality = finished.document["metrics"], finished.document["quality"]
         timed = sum(1 for metric in metrics.values() if metric["checked"] and "ratio" in metric)
-        out.print(f"perf check against revision {finished.revision[:12]}: pass ({timed} metrics within "
-                  f"{100 * tolerance:.0f}%, {len(quality)} quality figures)")
+        speed = f"{timed} metrics within {100 * tolerance:.0f}%" if finished.side_by_side else "timings not compared"
+        out.print(f"perf check against revision {finished.revision[:12]}: pass ({speed}, {len(quality)} quality "
+                  "figures)")
 
 
 def _print_perf(finished, quick: bool, elapsed_s: float) -> None:

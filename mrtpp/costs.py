@@ -34,6 +34,7 @@ import numpy as np
 from mrtpp import registry
 from mrtpp.errors import InputError
 from mrtpp.maps import PolygonMap, map_to_dict
+from mrtpp.planning.base import declared
 from mrtpp.scenario import Instance
 
 CACHE_VERSION = 1
@@ -122,7 +123,7 @@ class MatrixWork:
     @classmethod
     def prepare(cls, planner, points: np.ndarray, n_robots: int, plan_returns: bool, blocks: bool) -> "MatrixWork":
         """The work of one build; ``blocks``: a batch planner will run by blocks (compute its target legs)."""
-        batch = blocks and hasattr(planner, "length_matrix") and hasattr(planner, "node_legs")
+        batch = blocks and declared(planner, "length_matrix") is not None and declared(planner, "node_legs") is not None
         return cls(planner, points, n_robots, plan_returns, planner.node_legs(points) if batch else None)
 
     def pairs_in(self, a: int, b: int) -> int:
@@ -139,7 +140,7 @@ class MatrixWork:
         (depot to depot, a point to itself, unplanned return legs) may hold anything.
         """
         planner, points = self.planner, self.points
-        if hasattr(planner, "length_matrix"):
+        if declared(planner, "length_matrix") is not None:
             extra = {} if self.target_legs is None else {"target_legs": self.target_legs}
             return np.asarray(planner.length_matrix(points[a:b], points, **extra), dtype=np.float64)
         targets = [_block_targets(source, self.n_robots, len(points), self.plan_returns) for source in range(a, b)]
@@ -151,7 +152,7 @@ class MatrixWork:
 
 
 def _pair_lengths(planner, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
-    if hasattr(planner, "plan_lengths"):
+    if declared(planner, "plan_lengths") is not None:
         return np.asarray(planner.plan_lengths(starts, goals), dtype=np.float64)
     out = np.full(len(starts), np.nan)
     for k, (start, goal) in enumerate(zip(starts, goals)):
@@ -211,7 +212,7 @@ def _fill(work: MatrixWork, matrices: _Matrices, workers: int, scheduler: str | 
 
     if scheduler is not None:
         _fill_on_cluster(scheduler, work, finished)
-    elif hasattr(work.planner, "length_matrix"):
+    elif declared(work.planner, "length_matrix") is not None:
         finished(0, len(work.points), work.rows(0, len(work.points)))
     elif workers <= 1:
         for a, b in source_blocks(len(work.points), 1):

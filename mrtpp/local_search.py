@@ -24,20 +24,23 @@ between a long route and a short one are still made).
 
 Stopping: by default after ``DEFAULT_ITERATIONS`` perturbations, so a seed gives the same routes on any
 machine; ``budget_s`` alone searches until that budget is spent (anytime, not repeatable), and with both
-the first reached stops. ``SAFETY_FRACTION`` of the failure limit ``time_limit`` always caps the search.
+the first reached stops. The contract's usable share of the failure limit ``time_limit``
+(:data:`mrtpp.solver.USABLE_FRACTION`, as the baselines' ``Deadline``) always caps the search.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, objmode
 
-from mrtpp.auction import AuctionSolver, warm_up_problem
+from mrtpp.auction import AuctionSolver
 from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution, evaluate
+from mrtpp.solver import USABLE_FRACTION, TaskSolverBase, warm_up_problem
 
 DEFAULT_ITERATIONS = 100
 """Perturbation rounds of a default solve: a T500R50 solve stays within tens of milliseconds."""
@@ -49,7 +52,6 @@ RUIN_MIN, RUIN_MAX = 3, 8  # tasks removed by one perturbation
 START_FOCUS = 0.97  # the first local search leaves routes shorter than this share of the largest alone
 FOCUS = 0.97  # and so does the local search after each perturbation
 NOISE = 0.3  # a perturbation's detours are priced up to this share higher, at random (diversification)
-SAFETY_FRACTION = 0.9  # share of the failure limit the search may use (as the baselines' Deadline)
 EPS_M = 1e-7  # screening tolerance on lengths priced by arc differences (metres)
 UNLIMITED = 2**62
 CLOCK_EVERY = 4  # rounds between two looks at the clock (one look costs about 10 us)
@@ -599,24 +601,37 @@ def _search(routes, n_route, D, near_task, near_depot, max_tasks, max_distance, 
     return rounds, moves, kept, improved, timed_out
 
 
-class AuctionLSSolver:
-    """``auction-ls``: the default auction's routes improved by a min-max local search (module docstring).
+@dataclass(frozen=True)
+class AuctionLSSettings:
+    """Every option of ``auction-ls``.
 
-    Parameters
+    Attributes
     ----------
     iterations : perturbation rounds; ``None`` means ``DEFAULT_ITERATIONS`` without a budget and no
         round limit with one.
     budget_s : search budget in seconds (``None``: the rounds alone stop the search, deterministically).
     neighbours : nearest tasks each task's moves between routes consider.
+    """
 
-    The same seed gives the same routes whenever the rounds, not the clock, end the search.
+    iterations: int | None = None
+    budget_s: float | None = None
+    neighbours: int = NEIGHBOURS
+
+
+class AuctionLSSolver(TaskSolverBase):
+    """``auction-ls``: the default auction's routes improved by a min-max local search (module docstring).
+
+    Built as ``AuctionLSSolver(**settings)``, any field of :class:`AuctionLSSettings` replaced. The same
+    seed gives the same routes whenever the rounds, not the clock, end the search.
     """
 
     name = "auction-ls"
     anytime = True  # ``budget_s`` extends the search; the default stops by rounds
+    profiles = {"default": AuctionLSSettings()}
 
-    def __init__(self, iterations: int | None = None, budget_s: float | None = None,
-                 neighbours: int = NEIGHBOURS) -> None:
+    def __init__(self, **settings) -> None:
+        super().__init__(**settings)
+        iterations, budget_s, neighbours = self.settings.iterations, self.settings.budget_s, self.settings.neighbours
         if iterations is not None and (isinstance(iterations, bool) or not isinstance(iterations, int)
                                        or iterations < 0):
             raise InputError(f"{self.name}: iterations: expected a non-negative integer, got {iterations!r}")
@@ -637,7 +652,7 @@ class AuctionLSSolver:
             rounds = self.iterations
         else:
             rounds = DEFAULT_ITERATIONS if self.budget_s is None else UNLIMITED
-        search_s = min(SAFETY_FRACTION * time_limit, math.inf if self.budget_s is None else self.budget_s)
+        search_s = min(USABLE_FRACTION * time_limit, math.inf if self.budget_s is None else self.budget_s)
         capacity = max(int(min(problem.max_tasks.max(), problem.n_tasks)), max(len(r) for r in start.routes))
         routes = np.zeros((problem.n_robots, capacity), dtype=np.int64)
         n_route = np.array([len(route) for route in start.routes], dtype=np.int64)

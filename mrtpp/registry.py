@@ -3,7 +3,11 @@
 Adding a method is one module and one line here (as ann-benchmarks' algorithm adapters). A solver or
 planner of your own can also be plugged in without editing the package, through the environment:
 ``MRTPP_SOLVERS="mine=my_package.module:MySolver"`` (and ``MRTPP_PLANNERS`` likewise; several entries
-separated by commas). ``mrtpp bench --solvers mine`` then runs it like any built-in solver.
+separated by commas). ``mrtpp bench --solvers mine`` then runs it like any built-in solver. A plug-in
+need not subclass the contracts' bases (:class:`mrtpp.solver.TaskSolverBase`,
+:class:`mrtpp.planning.base.PathPlannerBase`): their ``declared`` helpers give it the defaults.
+
+The registry is core: it names the method classes by string and imports them only when asked.
 """
 
 from __future__ import annotations

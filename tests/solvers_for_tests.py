@@ -104,3 +104,40 @@ class NappingSolver:
             out.write(str(os.getpid()))
         time.sleep(600.0)
         return _round_robin(problem)
+
+
+class PlainSolver:
+    """A plug-in that declares nothing beyond ``name`` and ``solve`` (no base class, no ``warm_up``)."""
+
+    name = "plain"
+
+    def solve(self, problem, *, time_limit, seed):
+        return _round_robin(problem)
+
+
+class BudgetedSolver:
+    """A plug-in anytime search without the base class: it declares ``anytime`` itself and takes ``budget_s``."""
+
+    name = "budgeted"
+    anytime = True
+
+    def __init__(self, budget_s=None) -> None:
+        self.budget_s = budget_s
+
+    def solve(self, problem, *, time_limit, seed):
+        return Solution(_round_robin(problem).routes, {"budget_s": self.budget_s})
+
+
+class PlainPlanner:
+    """A plug-in path planner without the base class: OVS's ``plan`` alone (no batch form, no statistics)."""
+
+    name = "plain-ovs"
+
+    def __init__(self, pmap, robot_radius_m: float = 2.5) -> None:
+        from mrtpp.planning.ovs import OVSPlanner
+
+        self._ovs = OVSPlanner(pmap, robot_radius_m)
+        self.params = {"robot_radius_m": float(robot_radius_m), "plain": True}
+
+    def plan(self, start, goal):
+        return self._ovs.plan(start, goal)

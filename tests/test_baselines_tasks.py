@@ -1,5 +1,9 @@
-"""The task baselines of Table I: OR-Tools, LKH-3, MILP + LKH-3 and CBBA, paper and min-max profiles."""
+"""The task baselines of Table I: OR-Tools, LKH-3, MILP + LKH-3 and CBBA, paper and min-max profiles.
 
+The generic checks run on every solver the registry has from ``baselines.tasks``.
+"""
+
+import functools
 import itertools
 import math
 
@@ -13,21 +17,28 @@ from baselines.tasks.lkh3 import LKH3MinMaxSolver, LKH3Solver
 from baselines.tasks.milp_lkh3 import (MILPLKH3CapacitySolver, MILPLKH3Solver, bottleneck_milp, bottleneck_threshold,
                                        order_routes)
 from baselines.tasks.ortools_routing import ORToolsMinMaxSolver, ORToolsSolver
+from mrtpp import registry
 from mrtpp.bounds import lower_bound_m
 from mrtpp.problem import Problem, Solution, evaluate, load_problem, validate
+from mrtpp.solver import declared
 
-SOLVERS = {
-    "ortools": lambda: ORToolsSolver(),
-    "ortools-minmax": lambda: ORToolsMinMaxSolver(budget_s=1.0),
-    "lkh3": lambda: LKH3Solver(max_trials=200),
-    "lkh3-minmax": lambda: LKH3MinMaxSolver(budget_s=1.5),
-    "milp-lkh3": lambda: MILPLKH3Solver(),
-    "milp-lkh3-capacity": lambda: MILPLKH3CapacitySolver(),
-    "milp-lkh3-milp": lambda: MILPLKH3Solver(formulation="milp", capacity=True),
-    "cbba": lambda: CBBASolver(),
-    "cbba-warped": lambda: CBBAWarpedSolver(),
-}
-MINMAX = ("ortools-minmax", "lkh3-minmax")
+BASELINES = sorted(name for name, target in registry.TASK_SOLVERS.items() if target.startswith("baselines.tasks."))
+SETTINGS = {"ortools-minmax": {"budget_s": 1.0}, "lkh3": {"max_trials": 200}, "lkh3-minmax": {"budget_s": 1.5}}
+"""Settings that keep these tests short; any other anytime search gets a 1 s budget."""
+VARIANTS = {"milp-lkh3-milp": ("milp-lkh3", {"formulation": "milp", "capacity": True})}
+"""Test-only columns: a registered solver with other settings."""
+
+
+def make_solver(name: str):
+    registered, settings = VARIANTS.get(name, (name, SETTINGS.get(name)))
+    cls = registry.task_solver(registered)
+    if settings is None:
+        settings = {"budget_s": 1.0} if declared(cls, "anytime") else {}
+    return cls(**settings)
+
+
+SOLVERS = {name: functools.partial(make_solver, name) for name in BASELINES + sorted(VARIANTS)}
+MINMAX = tuple(name for name in BASELINES if name.endswith("-minmax"))
 
 
 def euclidean_problem(seed: int, n_robots: int = 3, n_tasks: int = 12, **limits) -> Problem:

@@ -12,6 +12,7 @@ from mrtpp.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.problem import Problem, Solution, evaluate
 from mrtpp.scenario import draw_instance
+from mrtpp.solver import declared
 from small_instances import enumerated_optimum_m, non_metric_problem, small_problems
 
 
@@ -99,16 +100,19 @@ def ovs_problem():
                                  max_tasks=15, max_distance=15000.0)
 
 
-SOLVERS = {"auction": {}, "lrca": {}, "cbba": {}, "milp-lkh3": {}, "lkh3": {"greedy_start": True},
-           "lkh3-minmax": {"budget_s": 2.0}, "ortools": {}, "ortools-minmax": {"budget_s": 2.0},
-           "optimal": {"budget_s": 2.0}}
+FASTER = {"lkh3": {"greedy_start": True}}
+"""Settings that keep a solver's run short here; an anytime search gets a 2 s budget, as a grid passes one."""
 
 
-@pytest.mark.parametrize("name", sorted(SOLVERS))
+def bound_test_settings(name: str) -> dict:
+    budget = {"budget_s": 2.0} if declared(registry.task_solver(name), "anytime") else {}
+    return {**budget, **FASTER.get(name, {})}
+
+
+@pytest.mark.parametrize("name", sorted(registry.TASK_SOLVERS))
 def test_bound_is_below_every_solver_on_ovs_matrices(ovs_problem, name):
-    solver = registry.task_solver(name)(**SOLVERS[name])
-    if hasattr(solver, "warm_up"):  # as the runner does: compiling kernels must not eat the time limit
-        solver.warm_up()
+    solver = registry.task_solver(name)(**bound_test_settings(name))
+    declared(solver, "warm_up")()  # as the runner does: compiling kernels must not eat the time limit
     evaluation = evaluate(ovs_problem, Solution(solver.solve(ovs_problem, time_limit=20.0, seed=0).routes))
     bounds = lower_bounds(ovs_problem)
     assert evaluation.complete

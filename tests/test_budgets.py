@@ -11,9 +11,10 @@ import pytest
 
 from mrtpp import registry
 from mrtpp.problem import evaluate, load_problem
+from mrtpp.solver import declared
 
-ANYTIME = sorted(name for name in ("ortools-minmax", "lkh3-minmax")
-                 if getattr(registry.task_solver(name), "anytime", False))
+ANYTIME = sorted(name for name in registry.TASK_SOLVERS if name.endswith("-minmax"))
+"""The min-max profiles of the baselines (registered as ``<baseline>-minmax``), whose budget is tested here."""
 
 
 def timed_solve(name: str, problem, budget_s: float, seed: int = 0):
@@ -26,6 +27,7 @@ def timed_solve(name: str, problem, budget_s: float, seed: int = 0):
 
 def test_both_min_max_profiles_are_anytime_searches():
     assert ANYTIME == ["lkh3-minmax", "ortools-minmax"]
+    assert all(declared(registry.task_solver(name), "anytime") for name in ANYTIME)
 
 
 @pytest.mark.parametrize("name", ANYTIME)

@@ -3,9 +3,11 @@
 import numpy as np
 import pytest
 
+from mrtpp import registry
 from mrtpp.costs import build_cost_matrices, n_ordered_pairs, ordered_pairs, source_blocks
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map
+from mrtpp.planning.base import declared
 from mrtpp.scenario import draw_instance
 
 distributed = pytest.importorskip("distributed")
@@ -28,7 +30,12 @@ def cluster():
         yield local
 
 
-@pytest.mark.parametrize("planner", ["ovs", "exact"])
+BATCH_PLANNERS = [name for name in sorted(registry.PATH_PLANNERS)
+                  if declared(registry.path_planner(name), "plan_lengths") is not None]
+"""The planners with a batch form (OVS, the exact planner): the ones fast enough to build matrices here."""
+
+
+@pytest.mark.parametrize("planner", BATCH_PLANNERS)
 def test_cluster_build_equals_local_build_bit_for_bit(large, instance, cluster, planner):
     local = build_cost_matrices(large, instance, planner, workers=1, cache_dir=None)
     seen = []

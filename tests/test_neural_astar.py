@@ -184,7 +184,7 @@ def test_bad_weights_and_settings_are_input_errors(small, tmp_path):
 
 def test_train_writes_weights_the_planner_runs(small, tmp_path):
     # torch comes with the `neural` extra that `make test` installs: no skip
-    from mrtpp.neural.train import TrainingConfig, train_encoder
+    from baselines.paths.neural_astar_train import TrainingConfig, train_encoder
 
     config = TrainingConfig(maps=("small",), samples=4, validation=3, epochs=2, batch=2, crop=16, seed=3)
     result = train_encoder(config, tmp_path / "ours.npz")
@@ -197,7 +197,7 @@ def test_train_writes_weights_the_planner_runs(small, tmp_path):
 
 
 def test_evaluate_scores_the_authors_weights_without_torch():
-    from mrtpp.neural.train import TrainingConfig, evaluate_weights
+    from baselines.paths.neural_astar_train import TrainingConfig, evaluate_weights
 
     config = TrainingConfig(maps=("small",), samples=2, validation=4, crop=16, seed=5)
     metrics = evaluate_weights("authors", config, 4)

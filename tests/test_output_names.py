@@ -1,4 +1,4 @@
-"""Output file names: the whole grid name, made safe, one file per output (mrtpp/report/files.py)."""
+"""Output file names: the whole grid name, made safe, one file per output (mrtpp/files.py)."""
 
 import json
 import re
@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from mrtpp.maps import load_map, map_to_dict
-from mrtpp.report.files import MAX_NAME_BYTES, output_path, safe_file_name
+from mrtpp.files import MAX_NAME_BYTES, output_path, safe_file_name
 from mrtpp.report.tables import COLUMNS, write_tables
 from mrtpp.report.vs_paper import write_table1_vs_paper
 from tests.conftest import REPO

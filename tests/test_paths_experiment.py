@@ -1,4 +1,8 @@
-"""The Fig. 3 path experiment: configuration, summary CSV, restart, and the paper's timeout rule."""
+"""The Fig. 3 path experiment: configuration, summary CSV, restart, and the paper's timeout rule.
+
+The experiment (``mrtpp.bench.paths``) returns the summary; its report (``mrtpp.report.paths``) writes it out,
+as ``mrtpp reproduce paths`` does.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +16,7 @@ from mrtpp.bench.paths import SUMMARY_COLUMNS, load_paths_config, run_paths_expe
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map
 from mrtpp.planning.cases import load_path_cases
+from mrtpp.report.paths import write_paths_report
 
 SCENARIO = """
 name = "paths-test"
@@ -43,6 +48,8 @@ def test_experiment_writes_the_summary_and_restarts(tmp_path):
     calls = []
     table = run_paths_experiment(config, tmp_path / "results", tests=3,
                                  progress=lambda label, done, total: calls.append((label, done, total)))
+    assert not (tmp_path / "results" / "paths.csv").exists()  # the experiment writes its raw results only
+    write_paths_report(table, tmp_path / "results", config)
     csv = pd.read_csv(tmp_path / "results" / "paths.csv")
     assert list(csv.columns) == SUMMARY_COLUMNS
     assert list(csv["planner"]) == ["ovs", "exact", "astar", "jps", "rrtstar"]

@@ -6,8 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mrtpp.bench.paths import SUMMARY_COLUMNS, write_paths_report
+from mrtpp.bench.paths import SUMMARY_COLUMNS
 from mrtpp.errors import InputError
+from mrtpp.report.paths import write_paths_report
 from mrtpp.report.tables import COLUMNS
 from mrtpp.report.vs_paper import (
     PAPER_DIR,

@@ -38,7 +38,7 @@ from numba import njit
 
 from mrtpp.geometry import segment_hits_any_edge
 from mrtpp.maps import rasterise
-from mrtpp.planning.base import Path
+from mrtpp.planning.base import Path, PathPlannerBase
 from mrtpp.planning.collision import CollisionModel
 from mrtpp.planning.smoothing import shortcut
 
@@ -350,7 +350,7 @@ class GridSearch:
         return np.array(chain[::-1], dtype=np.int64)
 
 
-class GridPlanner:
+class GridPlanner(PathPlannerBase):
     """Common ``plan`` of the grid planners: grid, start/goal attachment, search, shared smoothing.
 
     Parameters
@@ -367,6 +367,7 @@ class GridPlanner:
     """
 
     name = "grid"
+    time_limited = True  # takes ``time_limit_ms``
     search_class: type[GridSearch] = GridSearch
 
     def __init__(

@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from mrtpp.geometry import segment_hits_any_edge
-from mrtpp.planning.base import Path
+from mrtpp.planning.base import Path, PathPlannerBase
 from mrtpp.planning.collision import CollisionModel
 from mrtpp.planning.smoothing import shortcut
 
@@ -259,7 +259,7 @@ def rrt_star_step(
     return RUNNING
 
 
-class RRTStarPlanner:
+class RRTStarPlanner(PathPlannerBase):
     """RRT* stopped at its first solution, then the shared smoothing (registry ``rrtstar``).
 
     Parameters
@@ -276,6 +276,7 @@ class RRTStarPlanner:
     """
 
     name = "rrtstar"
+    time_limited = True  # takes ``time_limit_ms``
 
     def __init__(
         self, pmap, robot_radius_m: float = 2.5, step_m: float | None = None,

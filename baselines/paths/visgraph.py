@@ -39,7 +39,7 @@ from numba import njit
 from scipy.sparse.csgraph import csgraph_from_dense, shortest_path
 
 from mrtpp.geometry import segment_hits_any_edge
-from mrtpp.planning.base import Path
+from mrtpp.planning.base import Path, PathPlannerBase
 from mrtpp.planning.collision import CollisionModel
 
 
@@ -165,7 +165,7 @@ def pair_lengths_kernel(
     return out
 
 
-class VisibilityGraphPlanner:
+class VisibilityGraphPlanner(PathPlannerBase):
     """Exact shortest paths among the inflated obstacles: the optimum of Section V-A's comparisons.
 
     Parameters

@@ -80,15 +80,14 @@ Kernels are numba (``@njit(cache=True)``), like the proposed auction, so times c
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 from baselines.tasks.limits import Deadline
-from mrtpp.auction import OVER_LIMIT_FACTOR
 from mrtpp.problem import Problem, Solution
-from mrtpp.solver import NO_CONVERGENCE
+from mrtpp.solver import NO_CONVERGENCE, OVER_LIMIT_FACTOR, TaskSolverBase, warm_up_problem
 
 NONE = -1  # no winner
 
@@ -118,6 +117,7 @@ class CBBASettings:
 
 PAPER = CBBASettings()
 WARPED = CBBASettings(bid_warping=True)
+PROFILES = {"paper": PAPER, "warped": WARPED}
 
 
 @njit(cache=True)
@@ -380,22 +380,19 @@ def _same(a: tuple[np.ndarray, ...], b: tuple[np.ndarray, ...]) -> bool:
     return all(np.array_equal(x, y) for x, y in zip(a, b))
 
 
-class CBBASolver:
-    """``cbba`` (paper profile): unwarped bids, full connectivity, until convergence, a repeat or the limit."""
+class CBBASolver(TaskSolverBase):
+    """``cbba`` (paper profile): unwarped bids, full connectivity, until convergence, a repeat or the limit.
+
+    Built as ``CBBASolver(**settings)``, any field of :class:`CBBASettings` replaced.
+    """
 
     name = "cbba"
-    profile = PAPER
-
-    def __init__(self, **settings) -> None:
-        self.settings = replace(self.profile, **settings)
-        self.params = asdict(self.settings)
+    profiles = PROFILES
+    profile = "paper"
 
     def warm_up(self) -> None:
-        """Compile the numba kernels on a two-robot, three-task problem."""
-        points = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
-        C_t = np.hypot(*(points[:, None, :] - points[None, :, :]).transpose(2, 0, 1))
-        problem = Problem.from_matrices("warm-up", points[:2], points, C_t[:2], C_t, C_t[:, :2], max_tasks=2)
-        self.solve(problem, time_limit=60.0, seed=0)
+        """Compile the numba kernels on the contract's tiny problem."""
+        self.solve(warm_up_problem(), time_limit=60.0, seed=0)
 
     def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
         """Run CBBA rounds until convergence, a repeated state, ``max_rounds`` or the usable share of ``time_limit``.
@@ -460,4 +457,4 @@ class CBBAWarpedSolver(CBBASolver):
     """``cbba-warped``: the same rounds with bid warping (Johnson et al., 2010), which always converge."""
 
     name = "cbba-warped"
-    profile = WARPED
+    profile = "warped"

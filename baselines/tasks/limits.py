@@ -4,7 +4,8 @@ Two limits reach a baseline. ``time_limit`` is the failure limit of the benchmar
 run past it is a failure. ``budget_s`` is the search budget of an anytime profile (the min-max
 profiles): the search stops there and returns its best solution. A solver always plans to stop before
 the failure limit, at a fixed fraction of it, so that building the model and reading back the result
-still fit inside.
+still fit inside. Those fractions (:data:`~mrtpp.solver.USABLE_FRACTION`, :data:`~mrtpp.solver.KILL_FRACTION`)
+belong to the solver contract, which ``auction-ls`` follows too.
 """
 
 from __future__ import annotations
@@ -13,11 +14,7 @@ import math
 import time
 from dataclasses import dataclass
 
-USABLE_FRACTION = 0.9
-"""Share of the failure limit a search may use; the rest is left for set-up and read-back."""
-
-KILL_FRACTION = 0.97
-"""Share of the failure limit after which a child process (LKH-3) is killed."""
+from mrtpp.solver import KILL_FRACTION, USABLE_FRACTION
 
 
 @dataclass(frozen=True)

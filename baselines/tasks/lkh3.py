@@ -74,7 +74,7 @@ from __future__ import annotations
 import math
 import tempfile
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -84,6 +84,7 @@ from baselines.tasks.balanced_insertion import balanced_insertion
 from baselines.tasks.limits import Deadline
 from mrtpp.bounds import lower_bound_m
 from mrtpp.problem import Problem, Solution, evaluate
+from mrtpp.solver import TaskSolverBase
 
 
 @dataclass(frozen=True)
@@ -125,6 +126,7 @@ class LKH3Settings:
 
 PAPER = LKH3Settings(own_depot=False)
 MINMAX = LKH3Settings(distance_factor=1.0, minmax=True, budget_s=10.0, subgradient=False)
+PROFILES = {"paper": PAPER, "minmax": MINMAX}
 
 
 @dataclass(frozen=True)
@@ -302,15 +304,18 @@ def tour_of_routes(routes: list[list[int]], n_tasks: int, vehicles: int) -> tupl
     return tuple(tour)
 
 
-class LKH3Solver:
-    """``lkh3``: the paper's ADCVRP transform solved by LKH-3 (total distance, ``MAX_TRIALS = 1000``)."""
+class LKH3Solver(TaskSolverBase):
+    """``lkh3``: the paper's ADCVRP transform solved by LKH-3 (total distance, ``MAX_TRIALS = 1000``).
+
+    Built as ``LKH3Solver(**settings)``, any field of :class:`LKH3Settings` replaced.
+    """
 
     name = "lkh3"
-    profile = PAPER
+    profiles = PROFILES
+    profile = "paper"
 
     def __init__(self, **settings) -> None:
-        self.settings = replace(self.profile, **settings)
-        self.params = asdict(self.settings)
+        super().__init__(**settings)
         self._session: lkh_runner.LKHSession | None = None
         self._backend = lkh_runner.lkh_backend()
 
@@ -436,5 +441,5 @@ class LKH3MinMaxSolver(LKH3Solver):
     """``lkh3-minmax``: the same transform with the route limit bisected towards the longest route."""
 
     name = "lkh3-minmax"
-    profile = MINMAX
+    profile = "minmax"
     anytime = True  # stopped by the grid's search budget (``budget_s``)

@@ -18,8 +18,9 @@ import math
 
 from numba import njit
 
-from mrtpp.auction import BID_SIGNATURE, OVER_LIMIT_FACTOR, check_compat, run_auction, warm_up_problem
+from mrtpp.auction import BID_SIGNATURE, run_auction
 from mrtpp.problem import Problem, Solution
+from mrtpp.solver import COMPAT_MODES, OVER_LIMIT_FACTOR, CompatSettings, TaskSolverBase, warm_up_problem
 
 
 @njit(BID_SIGNATURE, cache=True)
@@ -67,7 +68,7 @@ def reference_route_marginal_gain(robot, task, route, n_route, route_length, C_r
     return extended - reward
 
 
-class LRCASolver:
+class LRCASolver(TaskSolverBase):
     """LRCA [8] on the shared consensus loop, bidding the full-route marginal gain.
 
     Parameters
@@ -76,9 +77,12 @@ class LRCASolver:
     """
 
     name = "lrca"
+    compat_modes = COMPAT_MODES
+    profiles = {"default": CompatSettings()}
 
-    def __init__(self, compat: str = "default") -> None:
-        self.compat = check_compat(self.name, compat)
+    def __init__(self, compat: str = "default", **settings) -> None:
+        super().__init__(compat=compat, **settings)  # any other setting is an unknown one
+        self.compat = self.settings.compat
 
     def solve(self, problem: Problem, *, time_limit: float = math.inf, seed: int = 0) -> Solution:
         """Assign and order every task; deterministic, ``time_limit`` and ``seed`` are unused."""

@@ -75,7 +75,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import itertools
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import scipy
@@ -85,7 +85,9 @@ from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from baselines.tasks import lkh_runner
 from baselines.tasks.limits import Deadline
+from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution
+from mrtpp.solver import TaskSolverBase
 
 try:  # optional extra; imported with the module so that no solve's clock pays for it (about 10 ms)
     import gurobipy
@@ -117,6 +119,7 @@ class MILPLKH3Settings:
 
 PAPER = MILPLKH3Settings()
 CAPACITY = MILPLKH3Settings(capacity=True)
+PROFILES = {"paper": PAPER, "capacity": CAPACITY}
 
 
 @dataclass(frozen=True)
@@ -306,17 +309,21 @@ def order_routes(problem: Problem, robot_of_task: np.ndarray, *, seed: int, runs
     return routes
 
 
-class MILPLKH3Solver:
-    """``milp-lkh3`` (paper profile): bottleneck assignment without a capacity row, then LKH-3 per robot."""
+class MILPLKH3Solver(TaskSolverBase):
+    """``milp-lkh3`` (paper profile): bottleneck assignment without a capacity row, then LKH-3 per robot.
+
+    Built as ``MILPLKH3Solver(**settings)``, any field of :class:`MILPLKH3Settings` replaced.
+    """
 
     name = "milp-lkh3"
-    profile = PAPER
+    profiles = PROFILES
+    profile = "paper"
 
     def __init__(self, **settings) -> None:
-        self.settings = replace(self.profile, **settings)
+        super().__init__(**settings)
         if self.settings.formulation not in ("milp", "threshold"):
-            raise ValueError(f"unknown formulation {self.settings.formulation!r} (expected milp or threshold)")
-        self.params = asdict(self.settings)
+            raise InputError(f"{self.name}: unknown formulation {self.settings.formulation!r} "
+                             "(expected milp or threshold)")
 
     def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
         """Assign, then order; the MILP may use the usable share of ``time_limit``, LKH-3 the rest.
@@ -355,4 +362,4 @@ class MILPLKH3CapacitySolver(MILPLKH3Solver):
     """``milp-lkh3-capacity``: the same with a capacity row per robot (every route within ``max_tasks``)."""
 
     name = "milp-lkh3-capacity"
-    profile = CAPACITY
+    profile = "capacity"

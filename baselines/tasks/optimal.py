@@ -63,15 +63,17 @@ from __future__ import annotations
 import importlib.metadata
 import math
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
 from baselines.tasks.limits import Deadline
-from mrtpp.auction import AuctionSolver, warm_up_problem
+from mrtpp.auction import AuctionSolver
 from mrtpp.bounds import closure, lower_bounds
+from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution, evaluate
+from mrtpp.solver import TaskSolverBase, warm_up_problem
 
 try:  # imported with the module, so no solve pays for it
     import gurobipy
@@ -372,17 +374,21 @@ def solve_milp(model: _Model, start: np.ndarray | None, *, backend: str, deadlin
         return _solve_highs(model, start, deadline.remaining_s(), seed), f"gurobipy refused: {error}"
 
 
-class OptimalSolver:
-    """``optimal``: the exact min-max MILP (module docstring), anytime, warm-started from ``auction``."""
+class OptimalSolver(TaskSolverBase):
+    """``optimal``: the exact min-max MILP (module docstring), anytime, warm-started from ``auction``.
+
+    Built as ``OptimalSolver(**settings)``, any field of :class:`OptimalSettings` replaced.
+    """
 
     name = "optimal"
     anytime = True  # stopped by the grid's search budget (``budget_s``)
+    profiles = {"default": OptimalSettings()}
 
     def __init__(self, **settings) -> None:
-        self.settings = replace(OptimalSettings(), **settings)
+        super().__init__(**settings)
         if self.settings.backend not in ("auto", "gurobi", "highs"):
-            raise ValueError(f"unknown MILP backend {self.settings.backend!r} (expected auto, gurobi or highs)")
-        self.params = asdict(self.settings)
+            raise InputError(f"{self.name}: unknown MILP backend {self.settings.backend!r} "
+                             "(expected auto, gurobi or highs)")
 
     def warm_up(self) -> None:
         """Compile the warm start's and the bound's kernels before the clock starts."""

@@ -58,17 +58,17 @@ from __future__ import annotations
 import importlib.metadata
 import math
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from baselines.tasks.balanced_insertion import balanced_insertion
 from baselines.tasks.limits import Deadline
-from mrtpp.auction import check_compat
-from mrtpp.errors import InputError
 from mrtpp.bounds import lower_bound_m
+from mrtpp.errors import InputError
 from mrtpp.problem import Problem, Solution
+from mrtpp.solver import COMPAT_MODES, TaskSolverBase, check_compat, warm_up_problem
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,7 @@ class ORToolsSettings:
 PAPER = ORToolsSettings()
 MINMAX = ORToolsSettings(first_solution="BALANCED_INSERTION", metaheuristic="GUIDED_LOCAL_SEARCH", solution_limit=None,
                          minmax=True, excess_cost_coefficient=100, budget_s=10.0)
+PROFILES = {"paper": PAPER, "minmax": MINMAX}
 
 BACKEND = f"ortools {importlib.metadata.version('ortools')}"
 """Recorded in every solution's ``info`` (looked up once: reading package metadata takes milliseconds)."""
@@ -143,33 +144,28 @@ def _integer_limit_m(limit_m: float, capacity: int, cost: np.ndarray) -> int:
     return int(math.floor(limit_m - 0.5 * (capacity + 1)))
 
 
-def _tiny_problem() -> Problem:
-    """Two robots and three tasks on a line (for :meth:`ORToolsSolver.warm_up`)."""
-    robots = np.array([[0.0, 0.0], [10.0, 0.0]])
-    tasks = np.array([[2.0, 0.0], [5.0, 0.0], [8.0, 0.0]])
-    C_rt = np.abs(robots[:, None, 0] - tasks[None, :, 0])
-    C_t = np.abs(tasks[:, None, 0] - tasks[None, :, 0])
-    return Problem.from_matrices("warm-up", robots, tasks, C_rt, C_t, C_rt.T.copy(), max_tasks=2)
+class ORToolsSolver(TaskSolverBase):
+    """``ortools``: the paper's OR-Tools configuration (total distance, tabu search, 100 solutions).
 
-
-class ORToolsSolver:
-    """``ortools``: the paper's OR-Tools configuration (total distance, tabu search, 100 solutions)."""
+    Built as ``ORToolsSolver(compat="default", **settings)``, any field of :class:`ORToolsSettings` replaced.
+    """
 
     name = "ortools"
-    profile = PAPER
+    compat_modes = COMPAT_MODES
+    profiles = PROFILES
+    profile = "paper"
 
     def __init__(self, compat: str = "default", **settings) -> None:
         """``compat="reference"``: the released adapter's truncated kilometre costs (the paper profile only)."""
         if check_compat(self.name, compat) == "reference":
             settings = {**settings, "truncated_km": True}
-        self.settings = replace(self.profile, **settings)
+        super().__init__(**settings)
         if self.settings.truncated_km and self.settings.minmax:
             raise InputError(f"{self.name}: truncated kilometre costs (compat 'reference') are for the paper profile")
-        self.params = asdict(self.settings)
 
     def warm_up(self) -> None:
         """Load the construction's compiled kernel and OR-Tools' routing library on a tiny problem."""
-        tiny = _tiny_problem()
+        tiny = warm_up_problem()
         balanced_insertion(tiny)
         ORToolsSolver(solution_limit=1, metaheuristic="GREEDY_DESCENT").solve(tiny, time_limit=1.0, seed=0)
 
@@ -250,5 +246,5 @@ class ORToolsMinMaxSolver(ORToolsSolver):
     """``ortools-minmax``: distance dimension with a global span cost, guided local search, a budget."""
 
     name = "ortools-minmax"
-    profile = MINMAX
+    profile = "minmax"
     anytime = True  # stopped by the grid's search budget (``budget_s``)

@@ -29,6 +29,7 @@ from mrtpp.provenance import machine, versions
 from mrtpp.bench.scaling import Records
 from mrtpp.errors import InputError
 from mrtpp.scenario import parse_spec
+from mrtpp.solver import declared
 
 Note = Callable[[str], None]
 
@@ -78,7 +79,7 @@ def load_anytime(path: str | Path) -> AnytimeConfig:
                          f"({grid.time_limit_s:g} s)")
     anytime = tuple(str(name) for name in data["anytime"])
     for name in anytime:
-        if not getattr(registry.task_solver(name), "anytime", False):
+        if not declared(registry.task_solver(name), "anytime"):
             raise InputError(f"{path}: solver '{name}' in 'anytime' is not an anytime search")
     beside = tuple(str(name) for name in data.get("beside", []) if str(name) in registry.TASK_SOLVERS)
     return AnytimeConfig(grid, instances, budgets, tuple(int(s) for s in data["seeds"]), anytime, beside)
@@ -94,7 +95,7 @@ def solver_entries(config: AnytimeConfig) -> list[tuple[SolverEntry, float | Non
 
 
 def _takes_budget(name: str) -> bool:
-    return bool(getattr(registry.task_solver(name), "anytime", False))
+    return bool(declared(registry.task_solver(name), "anytime"))
 
 
 def run_anytime(config: AnytimeConfig, records: Records, *, workers: int, cache_dir: Path,

@@ -24,6 +24,7 @@ from mrtpp.data_files import SCENARIO_DIR
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map, map_to_dict
 from mrtpp.scenario import derive_seed, draw_instance, parse_spec
+from mrtpp.solver import declared
 
 BUDGET_SHARE_OF_LIMIT = 0.8  # a budget not given on the command line is fitted to at most this share of the limit
 IDENTITY_FIELDS = ("map", "planner", "robot_radius_m", "time_limit_s", "budget_s", "penalty_m", "max_tasks",
@@ -82,7 +83,7 @@ class BenchConfig:
     def solver_settings(self, entry: SolverEntry) -> dict:
         """Constructor settings of ``entry``, plus the search budget for solvers that take one."""
         settings = dict(entry.settings)
-        if getattr(registry.task_solver(entry.name), "anytime", False):
+        if declared(registry.task_solver(entry.name), "anytime"):
             settings.setdefault("budget_s", self.budget_s)
         return settings
 
@@ -264,6 +265,25 @@ def validate_grid(config: BenchConfig) -> None:
                              f"{spec.n_tasks} tasks")
     largest = max(specs, key=lambda spec: (spec.n_tasks + spec.n_robots, spec.n_tasks))
     draw_instance(pmap, largest, derive_seed(pmap.name, largest.name, 0), robot_radius_m=config.robot_radius_m)
+
+
+def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
+    """The stored rows that belong to ``config``'s grid (same instances, trials, solvers and settings).
+
+    An instance listed in several groups (Table I's T200R50) is the same draw in each: its rows appear
+    once per group, with that group's name.
+    """
+    wanted: dict[tuple, list[str]] = {}
+    for group in config.groups:
+        for spec in group.instances:
+            for trial in range(config.trials):
+                for entry in config.solvers:
+                    wanted.setdefault((spec, trial, entry.label, config.config_hash(entry)), []).append(group.name)
+    picked = []
+    for row in rows:
+        for group in wanted.get((row["instance"], row["trial"], row["solver"], row["config_hash"]), []):
+            picked.append({**row, "grp": group})
+    return picked
 
 
 def config_to_dict(config: BenchConfig) -> dict:

@@ -12,22 +12,9 @@ from typing import Callable
 
 import numpy as np
 
-from mrtpp import registry
+from mrtpp import paper_figures, registry
 from mrtpp.bench.config import BenchConfig
-
-# Table I of the paper: mean solve time [s] per instance for (ortools, lkh3, milp-lkh3, cbba, lrca, auction).
-_PAPER_TIME_S = {
-    "T200R20": (51.83, 14.46, 0.22, 601.7, 0.28, 0.14), "T200R30": (53.07, 20.50, 0.30, 602.8, 0.30, 0.19),
-    "T200R40": (57.80, 30.93, 0.37, 604.3, 0.35, 0.25), "T200R50": (60.77, 37.57, 0.42, 606.0, 0.41, 0.31),
-    "T200R60": (65.73, 41.50, 0.45, 607.9, 0.49, 0.40), "T200R70": (68.76, 53.28, 0.57, 609.7, 0.59, 0.50),
-    "T200R80": (73.75, 74.90, 0.58, 613.7, 0.69, 0.64), "T200R90": (76.19, 83.86, 0.64, 613.9, 0.82, 0.72),
-    "T200R100": (66.83, 143.8, 0.70, 612.6, 0.95, 0.89), "T100R50": (17.86, 8.78, 0.28, 602.7, 0.16, 0.14),
-    "T150R50": (37.45, 23.69, 0.33, 607.0, 0.27, 0.22), "T250R50": (87.15, 41.17, 0.50, 605.2, 0.58, 0.42),
-    "T300R50": (116.4, 67.79, 0.60, 608.5, 0.79, 0.54), "T350R50": (153.2, 150.8, 0.66, 609.5, 1.04, 0.66),
-    "T400R50": (194.3, 181.4, 0.79, 612.8, 1.35, 0.81), "T450R50": (287.2, 283.2, 0.95, 616.6, 1.75, 1.00),
-    "T500R50": (277.8, 516.4, 1.00, 613.1, 2.13, 1.18),
-}
-_PAPER_SOLVERS = ("ortools", "lkh3", "milp-lkh3", "cbba", "lrca", "auction")
+from mrtpp.solver import declared
 
 
 def estimate_seconds(config: BenchConfig, rows: list[dict],
@@ -45,7 +32,7 @@ def estimate_seconds(config: BenchConfig, rows: list[dict],
     pending = 0
     for entry in config.solvers:
         config_hash = config.config_hash(entry)
-        budgeted = getattr(registry.task_solver(entry.name), "anytime", False)
+        budgeted = declared(registry.task_solver(entry.name), "anytime")
         for spec in dict.fromkeys(spec for group in config.groups for spec in group.instances):  # each once
             for trial in range(config.trials):
                 if (spec, trial, entry.label, config_hash) in stored:
@@ -69,6 +56,7 @@ def _guess(entry, spec: str, seen: dict, budgeted: bool, config: BenchConfig) ->
         return scale * float(np.median(seen[(nearest, entry.label)]))
     if budgeted:
         return float(entry.settings.get("budget_s", config.budget_s))
-    if entry.name in _PAPER_SOLVERS and spec in _PAPER_TIME_S:
-        return _PAPER_TIME_S[spec][_PAPER_SOLVERS.index(entry.name)]
+    paper_s = paper_figures.table1_mean_time_s(spec, entry.name)  # Table I (first group for T200R50)
+    if paper_s is not None:
+        return paper_s
     return config.time_limit_s

@@ -19,6 +19,7 @@ from mrtpp.bench.runner import make_row, pending_jobs, solver_label
 from mrtpp.bench.store import ResultsStore
 from mrtpp.best_known import BestKnown
 from mrtpp.errors import InputError
+from mrtpp.solver import declared
 
 IMPROVERS = ("lkh3-minmax", "auction-ls", "ortools-minmax")  # the strongest anytime searches, when registered
 
@@ -37,7 +38,7 @@ def improvement_config(config: BenchConfig, solvers: tuple[str, ...], budget_s: 
         A solver is not an anytime search (it has no budget to spend).
     """
     for name in solvers:
-        if not getattr(registry.task_solver(name), "anytime", False):
+        if not declared(registry.task_solver(name), "anytime"):
             raise InputError(f"solver '{name}' is not an anytime search; best-known improve runs budgeted searches")
     return replace(config, solvers=tuple(SolverEntry(name, name) for name in solvers), budget_s=budget_s,
                    time_limit_s=max(budget_s * 1.5, budget_s + 10.0))

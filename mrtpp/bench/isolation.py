@@ -26,6 +26,7 @@ from multiprocessing.connection import Connection
 
 from mrtpp import registry
 from mrtpp.problem import Problem
+from mrtpp.solver import declared
 
 _FORK = multiprocessing.get_context("fork")
 _INTERPRETER_START_S = 30.0  # allowance for a fresh interpreter to import the solver and load its kernels
@@ -65,9 +66,7 @@ def solve_once(problem: Problem, solver: str, settings: dict, time_limit_s: floa
     """
     try:
         instance = registry.task_solver(solver)(**settings)
-        warm_up = getattr(instance, "warm_up", None)
-        if warm_up is not None:
-            warm_up()
+        declared(instance, "warm_up")()
         first_s, solution, routes = _timed_solve(instance, problem, time_limit_s, seed)
         info = dict(solution.info)
         if first_s < REPEAT_BELOW_S:
@@ -91,9 +90,7 @@ def _warm_child(solvers: list[tuple[str, dict]]) -> None:
     os.setpgid(0, 0)
     for solver, settings in solvers:
         try:
-            warm_up = getattr(registry.task_solver(solver)(**settings), "warm_up", None)
-            if warm_up is not None:
-                warm_up()
+            declared(registry.task_solver(solver)(**settings), "warm_up")()
         except BaseException:  # noqa: BLE001 - a broken solver fails in its own recorded run instead
             pass
 

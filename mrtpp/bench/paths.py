@@ -19,8 +19,9 @@ settings are unchanged):
   ``encoder_ms`` the part of ``time_ms`` a learned planner spent in its encoder, empty for the others);
 - ``<env>.json``: the hashes of the settings the files above were made with.
 
-From those, ``<results>/paths.csv`` (one row per map and planner), ``paths.md`` (next to the paper's
-Fig. 3 values, with the machine and versions it ran on) and ``paths.png`` (Fig. 3-style bars).
+From those, the report (:mod:`mrtpp.report.paths`) writes ``<results>/paths.csv`` (one row per map and
+planner), ``paths.md`` (next to the paper's Fig. 3 values, with the machine and versions it ran on),
+``paths.png`` (Fig. 3-style bars) and the paper comparison.
 
 Search effort against A* (the Neural A* paper's metrics): for a planner of :data:`CELL_SEARCHES`, on the
 queries both it and ``astar`` solved, ``exp_reduction_pct`` is the mean of ``max(0, 1 - expansions /
@@ -31,29 +32,27 @@ than A*'s (after the shared smoothing).
 from __future__ import annotations
 
 import hashlib
-import inspect
 import json
 import os
 import time
 import tomllib
 import zlib
 from dataclasses import dataclass, field, replace
-from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 import pandas as pd
 
-from mrtpp import registry
+from mrtpp import paper_figures, registry
 from mrtpp.data_files import SCENARIO_DIR
 from mrtpp.errors import InputError
+from mrtpp.files import output_path
 from mrtpp.maps import load_map, map_to_dict
+from mrtpp.planning.base import declared
 from mrtpp.planning.cases import CASES_FORMAT
 from mrtpp.planning.check import ShapelyCollisionCheck
 from mrtpp.planning.collision import CollisionModel
-from mrtpp.report.files import output_path
-from mrtpp.report.vs_paper import write_paths_vs_paper
 
 SUMMARY_COLUMNS = ["env", "planner", "tests", "time_ms_mean", "time_ms_median", "length_m_mean",
                    "failures", "over_optimum_pct_mean", "over_optimum_pct_max", "collisions",
@@ -69,21 +68,6 @@ jump points, each standing for a scan of many cells: its count is reported, not 
 
 LENGTH_TOLERANCE_M = 1e-6
 """How much longer than A*'s a path may be and still count as no longer."""
-
-PAPER_FIG3: dict[tuple[str, str], tuple[float, float]] = {
-    ("small", "ovs"): (3.04, 34.36), ("medium", "ovs"): (9.52, 156.39), ("large", "ovs"): (8.17, 2769.39),
-    ("small", "jps"): (9.25, 33.93), ("medium", "jps"): (52.91, 153.17), ("large", "jps"): (347.59, 2792.61),
-    ("small", "rrtstar"): (88.78, 39.29), ("medium", "rrtstar"): (170.43, 175.79),
-    ("large", "rrtstar"): (57.51, 3185.62),
-    ("small", "astar"): (112.96, 32.23), ("medium", "astar"): (457.95, 150.84),
-    ("large", "astar"): (1257.77, 2774.93),
-    ("small", "neural-astar"): (17.08, 34.95), ("medium", "neural-astar"): (31.06, 170.29),
-    ("large", "neural-astar"): (1499.99, 3499.99),
-}
-"""The paper's Fig. 3: (mean time [ms], mean length [m]) per (map, planner), 1,000 tests each."""
-
-PAPER_TIMEOUT_MS = 1499.99
-"""A paper time at this value is a timeout on every query (Neural A* on the large map)."""
 
 Progress = Callable[[str, int, int], None]
 """``progress(label, done, total)``: label ``"<env>/<planner>"`` (or ``"<env>/pairs"``)."""
@@ -262,7 +246,7 @@ def _cases_document(entry: MapEntry, starts, goals, optimum) -> dict:
 def _planner_kwargs(name: str, entry: MapEntry, config: PathsConfig) -> dict:
     cls = registry.path_planner(name)
     kwargs = {"robot_radius_m": entry.robot_radius_m, **entry.settings.get(name, {})}
-    if "time_limit_ms" in inspect.signature(cls).parameters:
+    if declared(cls, "time_limited"):
         kwargs.setdefault("time_limit_ms", config.time_limit_ms)
     return kwargs
 
@@ -281,8 +265,8 @@ def _run_planner(name: str, kwargs: dict, pmap, starts, goals, checker, time_lim
             status = "timeout"
         else:
             status = "failed" if path is None else "ok"
-        expansions = getattr(planner, "last_expansions", None)
-        encoder_ms = getattr(planner, "last_encoder_ms", None)
+        expansions = declared(planner, "last_expansions")
+        encoder_ms = declared(planner, "last_encoder_ms")
         rows.append({
             "case": case, "time_ms": time_ms,
             "length_m": path.length_m if path is not None else np.nan, "status": status,
@@ -346,7 +330,10 @@ def _run_env(entry: MapEntry, config: PathsConfig, tests: int, out_dir: Path,
 
 def run_paths_experiment(config: PathsConfig, results_dir: str | os.PathLike, tests: int | None = None,
                          progress: Progress | None = None) -> pd.DataFrame:
-    """Run the Fig. 3 experiment (Section V-A) and write ``paths.csv``, ``paths.md`` and ``paths.png``.
+    """Run the Fig. 3 experiment (Section V-A): the raw results under ``<results_dir>/paths/``, and their summary.
+
+    ``paths.csv``, ``paths.md``, ``paths.png`` and the paper comparison are the report's
+    (:func:`mrtpp.report.paths.write_paths_report` of the returned table).
 
     Parameters
     ----------
@@ -368,9 +355,7 @@ def run_paths_experiment(config: PathsConfig, results_dir: str | os.PathLike, te
     out_dir = results_dir / "paths"
     out_dir.mkdir(parents=True, exist_ok=True)
     raw = {entry.env: _run_env(entry, config, tests, out_dir, progress) for entry in config.maps}
-    table = summarise_paths(raw, config.penalty_m)
-    write_paths_report(table, results_dir, config)
-    return table
+    return summarise_paths(raw, config.penalty_m)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -445,13 +430,14 @@ def paths_markdown(table: pd.DataFrame, footer: list[str] | None = None) -> str:
     head = ["planner", "time ms mean", "time ms median", "length m mean", "failures",
             "over opt % mean", "over opt % max", "collisions", "expansions mean", "exp. reduction vs A* %",
             "no longer than A* %", "paper time ms", "paper length m"]
+    paper_fig3 = paper_figures.fig3_means()
     for env, part in table.groupby("env", sort=False):
         lines += [f"## {env} ({int(part['tests'].iloc[0])} tests)", "",
                   "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         best_time = part["time_ms_mean"].min()
         best_length = part["length_m_mean"].min()
         for row in part.itertuples():
-            paper = PAPER_FIG3.get((env, row.planner))
+            paper = paper_fig3.get((env, row.planner))
             time_text = f"{row.time_ms_mean:.3f}"
             length_text = f"{row.length_m_mean:.2f}"
             cells = [
@@ -492,6 +478,7 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
     n_rows = 3 if searches else 2
     fig, axes = plt.subplots(n_rows, len(envs), figsize=(4.6 * len(envs), 3.5 * n_rows), squeeze=False)
     width = 0.4
+    paper_fig3, paper_timeout_ms = paper_figures.fig3_means(), paper_figures.fig3_time_limit_ms()
     for column, env in enumerate(envs):
         part = table[table["env"] == env].set_index("planner")
         x = np.arange(len(planners))
@@ -500,7 +487,7 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
         ):
             ax = axes[row, column]
             ours = [part[metric].get(p, np.nan) for p in planners]
-            paper = [PAPER_FIG3.get((env, p), (np.nan, np.nan))[index] for p in planners]
+            paper = [paper_fig3.get((env, p), (np.nan, np.nan))[index] for p in planners]
             ax.bar(x - width / 2, ours, width, color=[colours[p] for p in planners], label="ours")
             ax.bar(x + width / 2, paper, width, color=[colours[p] for p in planners], alpha=0.35,
                    hatch="//", label="paper")
@@ -511,7 +498,7 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
                 ax.set_yscale("log")
                 ax.set_title(f"{env} ({int(part['tests'].iloc[0])} tests)")
                 for xi, value in zip(x, paper):
-                    if value >= PAPER_TIMEOUT_MS:
+                    if value >= paper_timeout_ms:
                         ax.annotate("paper:\ntimeout", (xi + width / 2, value), ha="center", va="bottom", fontsize=7)
                         ax.set_ylim(top=6.0 * value)
         if searches:
@@ -535,45 +522,3 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
     fig.savefig(out_png, dpi=120)
     plt.close(fig)
     return out_png
-
-
-def report_footer(config: PathsConfig, tests: int, results_dir: str | os.PathLike) -> list[str]:
-    """Markdown lines: the command that reproduces the run, the machine (with its load) and the versions."""
-    from mrtpp.provenance import machine, versions
-
-    maps = " ".join(f"--map {entry.env}={entry.map}" for entry in config.maps)
-    host = machine()
-    load = os.getloadavg()
-    found = versions()
-    for name in ("torch", "threadpoolctl"):
-        try:
-            found[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            continue
-    return ["", f"Command: `mrtpp reproduce paths --tests {tests} {maps} --results {results_dir}`.", "",
-            f"Machine: {host['processor']}, {host['cpus']} cores ({host['system']} {host['machine']}); load "
-            f"average when this report was written (1, 5, 15 min): {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} "
-            "(a load above the core count means the timed queries shared the cores with other work).", "",
-            "Versions: " + ", ".join(f"{k} {v}" for k, v in sorted(found.items())) + ".", ""]
-
-
-def write_paths_report(table: pd.DataFrame, results_dir: str | os.PathLike,
-                       config: PathsConfig | None = None) -> list[Path]:
-    """Write ``paths.csv``, ``paths.md`` and ``paths.png`` into ``results_dir``; return their paths.
-
-    With ``config``, ``paths.md`` ends with the reproducing command, the machine and the versions.
-    ``paths-vs-paper.csv`` and ``.md`` set the table beside the paper's Fig. 3 and check its claims
-    (:mod:`mrtpp.report.vs_paper`).
-    """
-    results_dir = Path(results_dir)
-    results_dir.mkdir(parents=True, exist_ok=True)
-    csv_path = results_dir / "paths.csv"
-    md_path = results_dir / "paths.md"
-    table.to_csv(csv_path, index=False, float_format="%.4f")
-    footer = None
-    if config is not None:
-        footer = report_footer(config, int(table["tests"].max()), results_dir)
-    md_path.write_text(paths_markdown(table, footer))
-    maps = {entry.env: entry.map for entry in config.maps} if config is not None else None
-    return [csv_path, md_path, plot_paths(table, results_dir / "paths.png"),
-            *write_paths_vs_paper(table, results_dir, maps)]

@@ -15,10 +15,10 @@ from pathlib import Path
 from typing import Callable
 
 from mrtpp import registry
-from mrtpp.bench.config import BenchConfig
+from mrtpp.bench.config import BenchConfig, grid_rows
 from mrtpp.bench.executors import LocalExecutor
 from mrtpp.bench.runner import pending_jobs
-from mrtpp.report.build import grid_rows
+from mrtpp.solver import declared
 
 ANSWERED = ("ok", "infeasible")
 
@@ -36,7 +36,7 @@ class Check:
 
 def deterministic_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
     """The grid's answered runs of solvers that are not anytime searches, interleaved by solver."""
-    anytime = {e.label for e in config.solvers if getattr(registry.task_solver(e.name), "anytime", False)}
+    anytime = {e.label for e in config.solvers if declared(registry.task_solver(e.name), "anytime")}
     per_solver: dict[str, dict[tuple, dict]] = {}
     for row in grid_rows(config, rows):
         if row["status"] in ANSWERED and row["solver"] not in anytime:

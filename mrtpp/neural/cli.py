@@ -37,7 +37,7 @@ def train(
                              "default: random initial weights."),
 ) -> None:
     """Train the encoder on crops of our maps, supervised by shortest paths (needs the neural extra)."""
-    from mrtpp.neural.train import TrainingConfig, train_encoder
+    from baselines.paths.neural_astar_train import TrainingConfig, train_encoder
 
     config = TrainingConfig(maps=tuple(m.strip() for m in maps.split(",") if m.strip()), samples=samples,
                             validation=validation, epochs=epochs, batch=batch, learning_rate=learning_rate,
@@ -61,7 +61,7 @@ def evaluate(
     seed: int = typer.Option(1234, "--seed", help="Seed of the crops (as `train`)."),
 ) -> None:
     """Exp (expansions saved against A*) and Opt (paths as short as A*'s) of weights on crops of our maps."""
-    from mrtpp.neural.train import TrainingConfig, evaluate_weights
+    from baselines.paths.neural_astar_train import TrainingConfig, evaluate_weights
 
     config = TrainingConfig(maps=tuple(m.strip() for m in maps.split(",") if m.strip()), samples=samples,
                             validation=count, crop=crop, seed=seed)

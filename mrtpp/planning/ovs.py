@@ -35,7 +35,7 @@ import numpy as np
 from numba import njit
 
 from mrtpp.geometry import segment_hits_any_edge, segment_hits_obstacle
-from mrtpp.planning.base import Path
+from mrtpp.planning.base import Path, PathPlannerBase
 from mrtpp.planning.collision import CollisionModel
 from mrtpp.planning.smoothing import shortcut_kernel
 
@@ -283,7 +283,7 @@ def ovs_lengths_kernel(
     return lengths
 
 
-class OVSPlanner:
+class OVSPlanner(PathPlannerBase):
     """The paper's OVS planner (Section IV-A, Algorithm 1), as the authors' code behaves.
 
     Parameters

@@ -6,33 +6,14 @@ from collections import Counter
 from pathlib import Path
 
 from mrtpp import registry
-from mrtpp.bench.config import BenchConfig
+from mrtpp.bench.config import BenchConfig, grid_rows  # grid_rows lives with the grid; the CLI imports it here
 from mrtpp.best_known import BestKnown, attribution_line
+from mrtpp.files import output_path
 from mrtpp.maps import load_map
-from mrtpp.report.files import output_path
 from mrtpp.report.plots import plot_groups, plot_routes, plot_tradeoff
 from mrtpp.scenario import draw_instance
 from mrtpp.report.tables import summarise, write_tables
 from mrtpp.report.vs_paper import write_table1_vs_paper
-
-
-def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
-    """The stored rows that belong to ``config``'s grid (same instances, trials, solvers and settings).
-
-    An instance listed in several groups (Table I's T200R50) is the same draw in each: its rows appear
-    once per group, with that group's name.
-    """
-    wanted: dict[tuple, list[str]] = {}
-    for group in config.groups:
-        for spec in group.instances:
-            for trial in range(config.trials):
-                for entry in config.solvers:
-                    wanted.setdefault((spec, trial, entry.label, config.config_hash(entry)), []).append(group.name)
-    picked = []
-    for row in rows:
-        for group in wanted.get((row["instance"], row["trial"], row["solver"], row["config_hash"]), []):
-            picked.append({**row, "grp": group})
-    return picked
 
 
 def provenance(config: BenchConfig, rows: list[dict], name: str | None = None) -> str:
@@ -72,7 +53,7 @@ def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: 
 
     Also ``<name>-tradeoff.png`` (time against largest route), ``<name>-routes.png`` and, for a grid with
     any of Table I's instances, ``<name>-vs-paper.csv`` and ``.md`` (:mod:`mrtpp.report.vs_paper`). Every
-    file name is :func:`mrtpp.report.files.output_path` of ``name``.
+    file name is :func:`mrtpp.files.output_path` of ``name``.
 
     ``best_known`` is the best-known table the gaps are taken from (the registry merged with the store,
     :func:`mrtpp.best_known.offer_to_registry`); the markdown then names who found them

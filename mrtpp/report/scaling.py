@@ -133,11 +133,12 @@ def builder_times(records: list[dict]) -> pd.DataFrame:
 def budgeted_solvers(solvers, budget_s: float | None) -> dict[str, float]:
     """The anytime solvers among ``solvers`` (their time is the search budget, not a growth), with it."""
     from mrtpp import registry
+    from mrtpp.solver import declared
 
     if budget_s is None:
         return {}
     return {name: budget_s for name in solvers
-            if name in registry.TASK_SOLVERS and getattr(registry.task_solver(name), "anytime", False)}
+            if name in registry.TASK_SOLVERS and declared(registry.task_solver(name), "anytime")}
 
 
 def scaling_figure(table: pd.DataFrame, builds: pd.DataFrame, title: str = "",

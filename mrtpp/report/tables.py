@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrtpp.report.files import output_path
+from mrtpp.files import output_path
 
 COLUMNS = ["group", "instance", "solver", "trials", "time_s_mean", "time_s_std", "dist_km_mean",
            "dist_km_std", "lb_km_mean", "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "timeouts",
@@ -199,7 +199,7 @@ def overall_markdown(lines: pd.DataFrame) -> str:
 def write_tables(table: pd.DataFrame, out_dir: str | Path, name: str, footer: str = "") -> tuple[Path, Path]:
     """Write ``<name>.csv`` and ``<name>.md`` under ``out_dir`` (with ``footer`` markdown after the tables).
 
-    File names come from :func:`mrtpp.report.files.output_path` (the whole grid name, made safe).
+    File names come from :func:`mrtpp.files.output_path` (the whole grid name, made safe).
     """
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     csv_path, md_path = output_path(out_dir, name, ".csv"), output_path(out_dir, name, ".md")

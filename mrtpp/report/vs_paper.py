@@ -1,6 +1,7 @@
 """Our runs next to the paper's published figures, and the paper's claims checked on our numbers.
 
-The paper's Table I (Section V-B) and Fig. 3 (Section V-A) are data files in ``mrtpp/scenarios/paper/``.
+The paper's Table I (Section V-B) and Fig. 3 (Section V-A) are data files in ``mrtpp/scenarios/paper/``,
+read through :mod:`mrtpp.paper_figures`.
 For a task grid whose instances include Table I's, :func:`write_table1_vs_paper` writes
 ``<grid>-vs-paper.csv`` (per instance and solver: the paper's time and largest route, ours, the
 ratios ours / paper, and whether our mean lies beyond the paper's std) and ``<grid>-vs-paper.md`` (the
@@ -25,23 +26,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrtpp.data_files import SCENARIO_DIR
-from mrtpp.errors import InputError
-from mrtpp.report.files import output_path
+from mrtpp import paper_figures
+from mrtpp.paper_figures import PAPER_DIR  # the paper's data folder, for callers of this module
+from mrtpp.files import output_path
 
-PAPER_DIR = SCENARIO_DIR / "paper"
-
-TABLE1_FIELDS = {"group": str, "instance": str, "solver": str, "time_s_mean": float, "time_s_std": float,
-                 "dist_km_mean": float, "dist_km_std": float}
-FIG3_FIELDS = {"env": str, "planner": str, "time_ms_mean": float, "length_m_mean": float}
-
-PROPOSED = "auction"
+PROPOSED = paper_figures.proposed_solver()
 """Our name of the paper's proposed method (Table I's "Proposed")."""
 
-PAPER_SOLVERS = ("ortools", "lkh3", "milp-lkh3", "cbba", "lrca", PROPOSED)
+PAPER_SOLVERS = paper_figures.table1_solvers()
 """Table I's methods under our names; the claims compare among these only."""
 
-PAPER_PLANNERS = ("ovs", "jps", "rrtstar", "neural-astar", "astar")
+PAPER_PLANNERS = paper_figures.fig3_planners()
 """Fig. 3's planners under our names."""
 
 GRID_PLANNERS = ("astar", "jps", "neural-astar")
@@ -104,43 +99,22 @@ class Claim:
 # The paper's figures
 
 
-def _read_paper_csv(path: Path, fields: dict[str, type]) -> pd.DataFrame:
-    """A paper data file with exactly ``fields`` as columns, numbers checked; InputError names the row."""
-    try:
-        frame = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except (OSError, pd.errors.ParserError, UnicodeDecodeError) as err:
-        raise InputError(f"{path}: cannot read ({err})") from None
-    missing = [name for name in fields if name not in frame.columns]
-    if missing:
-        raise InputError(f"{path}: missing column '{missing[0]}'")
-    frame = frame[list(fields)].copy()
-    for name, kind in fields.items():
-        if kind is not float:
-            continue
-        values = pd.to_numeric(frame[name], errors="coerce")
-        bad = np.flatnonzero(~np.isfinite(values.to_numpy(dtype=np.float64)) | (values < 0).to_numpy())
-        if len(bad):
-            raise InputError(f"{path}: row {bad[0] + 2}: '{name}' must be a non-negative number, "
-                             f"got '{frame[name].iloc[bad[0]]}'")
-        frame[name] = values.astype(np.float64)
-    return frame
-
-
 def load_paper_table1(path: str | Path | None = None) -> pd.DataFrame:
     """The paper's Table I (Section V-B): one row per group, instance and solver (our solver names).
 
     Columns ``group, instance, solver, time_s_mean, time_s_std, dist_km_mean, dist_km_std`` (seconds,
-    kilometres). ``path`` defaults to ``mrtpp/scenarios/paper/table1.csv``.
+    kilometres). ``path`` defaults to ``mrtpp/scenarios/paper/table1.csv``
+    (:func:`mrtpp.paper_figures.table1`).
     """
-    return _read_paper_csv(Path(path) if path else PAPER_DIR / "table1.csv", TABLE1_FIELDS)
+    return paper_figures.table1(path)
 
 
 def load_paper_fig3(path: str | Path | None = None) -> pd.DataFrame:
     """The paper's Fig. 3 (Section V-A): ``env, planner, time_ms_mean, length_m_mean`` (ms, metres).
 
-    ``path`` defaults to ``mrtpp/scenarios/paper/fig3.csv``.
+    ``path`` defaults to ``mrtpp/scenarios/paper/fig3.csv`` (:func:`mrtpp.paper_figures.fig3`).
     """
-    return _read_paper_csv(Path(path) if path else PAPER_DIR / "fig3.csv", FIG3_FIELDS)
+    return paper_figures.fig3(path)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -315,7 +289,8 @@ def _claim_twofold(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
 
 
 def _claim_cbba_times_out(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
-    statement = ("CBBA hits the time limit on the paper's instances (Table I: 601.7 s to 616.6 s, "
+    statement = (f"CBBA hits the time limit on the paper's instances (Table I: "
+                 f"{_span(paper.loc[paper['solver'] == 'cbba', 'time_s_mean'])}, "
                  "\"fails to complete the task planning within 600 s\").")
     part = table[table["solver"] == "cbba"]
     if part.empty:
@@ -539,7 +514,7 @@ def write_table1_vs_paper(table: pd.DataFrame, out_dir: str | Path, grid: str,
                           paper: pd.DataFrame | None = None) -> list[Path]:
     """Write ``<grid>-vs-paper.csv`` and ``.md`` under ``out_dir`` when ``table`` has any of Table I's instances.
 
-    File names come from :func:`mrtpp.report.files.output_path` (the whole grid name, made safe).
+    File names come from :func:`mrtpp.files.output_path` (the whole grid name, made safe).
     Returns the paths written, or an empty list for a grid without paper instances (nothing written).
     """
     paper = load_paper_table1() if paper is None else paper

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from mrtpp.neural.train import build_model
+from baselines.paths.neural_astar_train import build_model
 
 PREFIX = "planner.encoder.model."
 

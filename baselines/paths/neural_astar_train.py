@@ -1,4 +1,8 @@
-"""Train the Neural A* encoder on crops of our own maps (beyond the paper; needs PyTorch, extra ``neural``).
+"""Train the ``neural-astar`` planner's encoder on crops of our own maps (beyond the paper; needs PyTorch,
+extra ``neural``).
+
+It lives beside the planner because it needs the planner's grids and searches (the encoder itself,
+:mod:`mrtpp.neural`, never imports a baseline).
 
 The authors' training rule (Yonetani et al. 2021, Section 3): the encoder's costs drive a
 *differentiable* A* whose every step selects the open cell of least ``f = g_ratio * g + (1 - g_ratio) *
@@ -32,8 +36,14 @@ from typing import Callable
 
 import numpy as np
 
+from baselines.paths.astar import AStarSearch
+from baselines.paths.grid import OccupancyGridModel, default_resolution_m, octile_cells
+from baselines.paths.neural_astar import NeuralAStarSearch, resolve_weights
 from mrtpp.errors import InputError
+from mrtpp.maps import ROBOT_RADIUS_M, load_map
+from mrtpp.neural.encoder import CNNEncoder
 from mrtpp.neural.weights import CHANNELS, load_weights, save_weights, state_to_arrays
+from mrtpp.planning.collision import CollisionModel
 
 G_RATIO = 0.5
 T_MAX = 0.25
@@ -67,11 +77,6 @@ def make_crops(config: TrainingConfig, count: int, rng: np.random.Generator) -> 
     ``{"free", "start", "goal", "path"}``: (count, crop, crop) arrays; ``astar_expansions`` and
     ``astar_length`` (count,): our A*'s expansions and octile cell length on each crop.
     """
-    from baselines.paths.astar import AStarSearch
-    from baselines.paths.grid import OccupancyGridModel, default_resolution_m, octile_cells
-    from mrtpp.maps import ROBOT_RADIUS_M, load_map
-    from mrtpp.planning.collision import CollisionModel
-
     grids = []
     for spec in config.maps:
         pmap = load_map(spec)
@@ -125,8 +130,6 @@ def build_model(init: str | None, seed: int):
         blocks += [nn.Conv2d(CHANNELS[k], CHANNELS[k + 1], 3, 1, 1), nn.BatchNorm2d(CHANNELS[k + 1]), nn.ReLU()]
     model = nn.Sequential(*blocks[:-1])
     if init is not None:
-        from baselines.paths.neural_astar import resolve_weights
-
         data = load_weights(resolve_weights(init))
         with torch.no_grad():
             for k in range(len(CHANNELS) - 1):
@@ -203,9 +206,6 @@ def evaluate_weights(weights: str, config: TrainingConfig, count: int) -> dict[s
     The crops are those a training run with ``config`` would validate on when ``count`` equals
     ``config.validation`` (same seed, drawn after the training crops). NumPy only: no PyTorch needed.
     """
-    from baselines.paths.neural_astar import resolve_weights
-    from mrtpp.neural.encoder import CNNEncoder
-
     rng = np.random.default_rng(config.seed)
     make_crops(config, config.samples, rng)
     crops = make_crops(config, count, rng)
@@ -217,8 +217,6 @@ def evaluate_weights(weights: str, config: TrainingConfig, count: int) -> dict[s
 
 def search_metrics(costs: np.ndarray, crops: dict[str, np.ndarray], g_ratio: float) -> dict[str, float]:
     """``exp``, ``opt`` and their harmonic mean ``hmean`` of (N, crop, crop) costs on the crops."""
-    from baselines.paths.neural_astar import NeuralAStarSearch
-
     side = crops["free"].shape[1]
     reductions, optimal = [], []
     for index in range(len(costs)):
