@@ -188,6 +188,11 @@ def offer_to_registry(stored: dict[str, BestKnown], registry: str | Path | None 
     return merged
 
 
+def registry_with(stored: dict[str, BestKnown], registry: str | Path | None = None) -> dict[str, BestKnown]:
+    """The registry (:func:`registry_path` of ``registry``) merged with ``stored``; nothing is written."""
+    return merge(load_best_known(registry_path(registry)), stored)
+
+
 def solver_of(entry: BestKnown) -> str:
     """The solver label of ``entry`` without its settings (``auction-ls {"budget_s": 10.0}`` -> ``auction-ls``)."""
     return entry.solver.split(" ", 1)[0]

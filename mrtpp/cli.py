@@ -1,23 +1,21 @@
-"""The ``mrtpp`` command line (Typer). Bad input: one line on stderr and exit code 2, never a traceback."""
+"""The ``mrtpp`` command line (Typer). Bad input: one line on stderr and exit code 2, never a traceback.
+
+Each command parses its options, calls the library and prints what comes back; the work is in ``bench/``,
+``report/``, ``perf/`` and the core modules (docs/architecture.md).
+"""
 
 from __future__ import annotations
 
-import csv
-import inspect
-import json
-import os
-import signal
 import sys
 import time
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
-import numpy as np
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+from mrtpp.bench.executors import TIMING_WORKERS, check_workers as _check_workers
 from mrtpp.errors import InputError
 from mrtpp.neural.cli import neural_astar_app
 
@@ -32,7 +30,6 @@ best_app = typer.Typer(no_args_is_help=True, help="Best-known solutions, one reg
                        "improve them with long searches, say who found them.")
 app.add_typer(best_app, name="best-known")
 console = Console(stderr=True, soft_wrap=True)
-TIMING_WORKERS = 1  # solves at a time in a timing grid unless --workers says otherwise
 BK_HELP = ("The best-known registry every results folder shares: read for the gaps, offered this store's "
            "best-knowns (default: $MRTPP_BEST_KNOWN, else results/best-known.json under the current folder).")
 out = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160)
@@ -40,18 +37,11 @@ out = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160)
 
 def _print_version(value: bool) -> None:
     """``--version`` / ``-V``: print ``mrtpp <version>`` (the installed package's, from pyproject.toml) and exit."""
-    if not value:
-        return
-    from importlib import metadata
-
-    try:
-        version = metadata.version("mrtpp")
-    except metadata.PackageNotFoundError:  # a source tree on sys.path without an install
+    if value:
         import mrtpp
 
-        version = mrtpp.__version__
-    print(f"mrtpp {version}")
-    raise typer.Exit()
+        print(f"mrtpp {mrtpp.__version__}")
+        raise typer.Exit()
 
 
 @app.callback()
@@ -80,6 +70,18 @@ def _csv_list(text: str) -> list[str]:
     return [item.strip() for item in text.split(",") if item.strip()]
 
 
+def _table(title: str, columns, rows, no_wrap: bool = False) -> None:
+    """Print rows of text cells as a rich table, every column right-aligned."""
+    from rich.table import Table
+
+    view = Table(title=title)
+    for column in columns:
+        view.add_column(column, justify="right", no_wrap=no_wrap)
+    for cells in rows:
+        view.add_row(*cells)
+    out.print(view)
+
+
 @maps_app.command("list")
 def maps_list() -> None:
     """List the built-in maps with their size and obstacle coverage."""
@@ -100,21 +102,9 @@ def maps_show(
         None, "--robot-radius", help="Robot radius for the collision polygons (m) (default: the map's own)."),
 ) -> None:
     """Draw a map: obstacles, collision polygons, task and depot areas."""
-    import matplotlib
+    from mrtpp.report.mapplot import write_map_png
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from mrtpp.maps import ROBOT_RADIUS_M, load_map
-    from mrtpp.report.mapplot import plot_map
-
-    pmap = load_map(map_spec)
-    radius_m = robot_radius_m if robot_radius_m is not None else ROBOT_RADIUS_M.get(map_spec, 2.5)
-    fig, ax = plt.subplots(figsize=(9, 6))
-    plot_map(pmap, ax, robot_radius_m=radius_m)
-    fig.savefig(out_png, dpi=150, bbox_inches="tight")
-    plt.close(fig)
-    out.print(f"wrote {out_png}")
+    out.print(f"wrote {write_map_png(map_spec, out_png, robot_radius_m)}")
 
 
 @maps_app.command("generate")
@@ -161,36 +151,14 @@ def matrix(
                                             "build the matrices on its workers (the same matrices)."),
 ) -> None:
     """Draw (or read) an instance and build its robot-task, task-task and task-robot cost matrices."""
-    if compat not in (None, "reference", "default"):
-        raise InputError(f"--compat '{compat}': expected 'reference' or 'default'")
-    from mrtpp import registry
-    from mrtpp.costs import build_cost_matrices
-    from mrtpp.maps import load_map
-    from mrtpp.scenario import draw_instance, load_instance
+    from mrtpp.bench.matrix import matrix_job
 
-    registry.path_planner(planner)
-    pmap = load_map(map_spec)
-    if instance_spec.endswith(".json"):
-        instance = load_instance(instance_spec)
-    else:
-        instance = draw_instance(pmap, instance_spec, seed, robot_radius_m=robot_radius_m)
+    job = matrix_job(map_spec, instance_spec, seed=seed, planner=planner, robot_radius_m=robot_radius_m, compat=compat)
     with _progress() as bar:
-        task = bar.add_task(f"{planner} matrix {instance.name}", total=None)
-        matrices = build_cost_matrices(
-            pmap, instance, planner, robot_radius_m=robot_radius_m, workers=workers,
-            return_legs="reversed" if compat == "reference" else "planned",
-            cache_dir=Path("results/cache") if cache else None,
-            progress=lambda done, total: bar.update(task, completed=done, total=total), scheduler=scheduler,
-        )
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(out_file, robots=instance.robots, tasks=instance.tasks, C_rt=matrices.C_rt, C_t=matrices.C_t,
-             C_tr=matrices.C_tr, planner=planner, map=pmap.name, seed=seed,
-             build_time_s=matrices.build_time_s)
-    source = "cache (built earlier in" if matrices.cached else "built in"
-    closing = ")" if matrices.cached else ""
-    out.print(f"{instance.name} seed {seed} on {pmap.name}: {matrices.n_pairs} ordered pairs, {source} "
-              f"{matrices.build_time_s:.2f} s{closing}, {matrices.n_pairs / matrices.build_time_s:,.0f} pairs/s"
-              f" -> {out_file}")
+        task = bar.add_task(job.label, total=None)
+        matrices = job.build(workers=workers, cache_dir=Path("results/cache") if cache else None, scheduler=scheduler,
+                             progress=lambda done, total: bar.update(task, completed=done, total=total))
+    out.print(job.summary(matrices, job.save(out_file, matrices)))
 
 
 @app.command()
@@ -205,51 +173,25 @@ def paths(
     ``expansions`` is the number of nodes a node search (``astar``, ``jps``, ``neural-astar``) expanded,
     empty for the other planners.
     """
-    from mrtpp import registry
+    from mrtpp.bench.queries import case_summaries, plan_cases, write_case_rows
     from mrtpp.maps import load_map
     from mrtpp.planning.cases import load_path_cases
-    from mrtpp.planning.check import ShapelyCollisionCheck
 
     pmap = load_map(map_spec)
     cases = load_path_cases(cases_file, pmap)
-    checker = ShapelyCollisionCheck(pmap, cases.robot_radius_m)
     names = _csv_list(planners)
-    classes = {name: registry.path_planner(name) for name in names}
-    rows = []
     with _progress() as bar:
-        for name, cls in classes.items():
-            planner = cls(pmap, robot_radius_m=cases.robot_radius_m)
-            planner.plan(cases.starts[0], cases.goals[0])  # warm-up: compile before timing
-            task = bar.add_task(f"{name:6s}", total=len(cases.starts))
-            for index, (start, goal) in enumerate(zip(cases.starts, cases.goals)):
-                begin = time.perf_counter()
-                path = planner.plan(start, goal)
-                time_ms = 1000.0 * (time.perf_counter() - begin)
-                ok = path is not None
-                expansions = getattr(planner, "last_expansions", None)
-                rows.append({
-                    "case": index, "planner": name,
-                    "length_m": f"{path.length_m:.3f}" if ok else "",
-                    "time_ms": f"{time_ms:.4f}", "waypoints": len(path.points) if ok else 0,
-                    "collision_free": checker.path_collision_free(path.points) if ok else "",
-                    "status": "ok" if ok else "failed",
-                    "expansions": "" if expansions is None else expansions,
-                })
-                bar.advance(task)
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    with out_file.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    for name in names:
-        mine = [r for r in rows if r["planner"] == name]
-        times = np.array([float(r["time_ms"]) for r in mine])
-        lengths = np.array([float(r["length_m"]) for r in mine if r["status"] == "ok"])
-        collisions = sum(1 for r in mine if r["collision_free"] is False)
-        failed = sum(1 for r in mine if r["status"] != "ok")
-        out.print(f"{name:6s} {len(mine)} cases: median {np.median(times):.3f} ms, mean {times.mean():.3f} ms, "
-                  f"mean length {lengths.mean() if len(lengths) else float('nan'):.2f} m, "
-                  f"{failed} failed, {collisions} colliding")
+        tasks = {}
+
+        def progress(name, done, total):
+            if name not in tasks:
+                tasks[name] = bar.add_task(f"{name:6s}", total=total)
+            bar.update(tasks[name], completed=done)
+
+        rows = plan_cases(pmap, cases, names, progress)
+    write_case_rows(rows, out_file)
+    for line in case_summaries(rows, names):
+        out.print(line)
     out.print(f"wrote {out_file}")
 
 
@@ -264,79 +206,33 @@ def plan(
     out_file: Optional[Path] = typer.Option(None, "--out", help="mrtpp-solution/1 file to write."),
 ) -> None:
     """Solve one problem with one task solver and evaluate the routes with the one evaluator."""
-    from mrtpp import registry
-    from mrtpp.bounds import lower_bound_m
-    from mrtpp.problem import evaluate, load_problem, solution_document
+    from mrtpp.bench.plan import SolveFailed, plan_problem
 
-    cls = registry.task_solver(solver)
-    problem = load_problem(problem_file)
-    settings = {}
-    if compat is not None:
-        if compat not in ("reference", "default"):
-            raise InputError(f"--compat '{compat}': expected 'reference' or 'default'")
-        if "compat" not in inspect.signature(cls).parameters:
-            raise InputError(f"solver '{solver}' has no --compat mode")
-        settings["compat"] = compat
-    if budget_s is not None:
-        if not getattr(cls, "anytime", False):
-            raise InputError(f"solver '{solver}' is not an anytime search; --budget applies to the min-max profiles")
-        if not 0 < budget_s < time_limit_s:
-            raise InputError(f"--budget {budget_s:g}: must be positive and below --time-limit {time_limit_s:g}")
-        settings["budget_s"] = budget_s
-    instance = cls(**settings)
-    warm_up = getattr(instance, "warm_up", None)
-    if warm_up is not None:
-        warm_up()
-    begin = time.perf_counter()
     try:
-        solution = instance.solve(problem, time_limit=time_limit_s, seed=seed)
-    except Exception as err:  # noqa: BLE001 - a solver failure is reported in one line, not a traceback
-        console.print(f"mrtpp: solver '{solver}' failed on {problem.name}: {type(err).__name__}: {err}")
+        planned = plan_problem(problem_file, solver, compat=compat, time_limit_s=time_limit_s, budget_s=budget_s,
+                               seed=seed)
+    except SolveFailed as err:
+        console.print(f"mrtpp: {err}")
         raise typer.Exit(1)
-    solve_time_s = time.perf_counter() - begin
-    bound = lower_bound_m(problem)
-    document = solution_document(problem, solution, solver=solver, solve_time_s=solve_time_s, lower_bound_m=bound)
-    evaluation = evaluate(problem, solution)
     if out_file is not None:
-        out_file.parent.mkdir(parents=True, exist_ok=True)
-        out_file.write_text(json.dumps(document, indent=1))
-    gap = 100.0 * (evaluation.max_distance_m / bound - 1.0) if bound > 0 else float("nan")
-    quality = f"gap {gap:.2f}%" if evaluation.complete else "INCOMPLETE: tasks left out or repeated"
-    out.print(f"{solver}{' (' + compat + ')' if compat else ''} on {problem.name}: "
-              f"largest route {evaluation.max_distance_m:.2f} m (lower bound {bound:.2f} m, {quality}), "
-              f"total {evaluation.total_distance_m:.2f} m, solve {1000 * solve_time_s:.2f} ms, "
-              f"{'feasible' if evaluation.feasible else 'INFEASIBLE'}")
-    for violation in evaluation.violations:
+        planned.write(out_file)
+    out.print(planned.summary())
+    for violation in planned.evaluation.violations:
         out.print(f"  violation: {violation}")
     if out_file is not None:
         out.print(f"wrote {out_file}")
-    if not evaluation.feasible:
+    if not planned.evaluation.feasible:
         raise typer.Exit(1)
 
 
-def _check_workers(workers: Optional[int]) -> None:
-    if workers is not None and workers < 1:
-        raise InputError(f"--workers {workers}: needs at least one worker")
-
-
 def _executor(workers: Optional[int], scheduler: Optional[str], timing: bool = True):
-    """The executor of the solves and the number of local processes for building matrices.
+    """:func:`mrtpp.bench.executors.make_executor`, its note (more than one timed solve at a time) printed."""
+    from mrtpp.bench.executors import make_executor
 
-    A timing grid runs one solve at a time by default (``TIMING_WORKERS``): solves beside each other
-    share cores and memory bandwidth and their times are inflated (see the README). Asking for more
-    prints one line saying so. Matrices are built on every core either way (their time is not a solve).
-    """
-    from mrtpp.bench.executors import DaskExecutor, LocalExecutor
-
-    _check_workers(workers)
-    cores = os.cpu_count() or 1
-    if scheduler:
-        return DaskExecutor(scheduler), cores
-    solves = workers or (TIMING_WORKERS if timing else cores)
-    if timing and solves > 1:
-        console.print(f"--workers {solves}: {solves} solves at a time share this machine's {cores} cores, so the "
-                      f"solve times stored will be inflated (each row records how many ran at once)")
-    return LocalExecutor(solves), cores
+    executor, cores, note = make_executor(workers, scheduler, timing)
+    if note:
+        console.print(note)
+    return executor, cores
 
 
 def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], scheduler: Optional[str],
@@ -347,100 +243,48 @@ def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], sched
     nothing; the grid is stored under :func:`mrtpp.bench.config.grid_name` (its own tables when its
     settings differ from the scenario file ``defaults``).
     """
-    from mrtpp.bench.config import config_to_dict, grid_name, validate_grid
-    from mrtpp.bench.store import CoordinatorLock, ResultsStore
+    from mrtpp.bench.config import validate_grid
+    from mrtpp.bench.runner import claimed_grid, run_grid, termination_as_interrupt
+    from mrtpp.best_known import registry_path
+    from mrtpp.report.summary import finish_grid
 
     validate_grid(config)
     executor, workers = _executor(workers, scheduler)
-    with CoordinatorLock(results_dir), ResultsStore(results_dir) as store:
-        name = store.claim_grid(grid_name(config, defaults), config_to_dict(config), config.identity())
+    with claimed_grid(config, defaults, results_dir) as (name, store):
         if name != config.name:
             console.print(f"grid '{name}': settings differ from the scenario's defaults, so it has tables of its own")
-        _run_stored_grid(name, config, store, results_dir, executor, workers, retry_failed, retry_shared,
-                         best_known_file)
+        with _progress() as bar:
+            matrix_task = bar.add_task("cost matrices", total=None)
+            run_task = bar.add_task("solves", total=None, visible=False)
 
+            def on_matrix(spec, trial, done, total):
+                bar.update(matrix_task, description=f"{config.planner} matrices {spec} trial {trial}",
+                           completed=done, total=total)
 
-@contextmanager
-def _termination_as_interrupt():
-    """Make SIGTERM stop a run the way Ctrl-C does: the running solve is killed, the store closed cleanly.
+            def on_start(count):
+                bar.update(matrix_task, visible=False)
+                bar.update(run_task, total=count, visible=True)
 
-    A run started in the background (``nohup``, ``&``) ignores SIGINT, so ``kill PID`` is how it is
-    stopped; without this the store would be left with its write-ahead log and the solve's process
-    group running on. Forked solver processes inherit the handler and simply exit on SIGTERM.
-    """
-    coordinator = os.getpid()
+            def on_row(row):
+                bar.update(run_task, advance=1, description=f"{row['instance']} t{row['trial']} {row['solver']}: "
+                                                              f"{row['status']}")
 
-    def interrupt(signum, frame):
-        if os.getpid() != coordinator:
-            os._exit(128 + signum)
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def _run_stored_grid(name: str, config, store, results_dir: Path, executor, workers: int,
-                     retry_failed: bool, retry_shared: bool, best_known_file: Optional[Path] = None) -> None:
-    """The run itself, on the open store this process coordinates, then the end table and summary."""
-    from rich.table import Table
-
-    from mrtpp.bench.runner import run_grid
-    from mrtpp.best_known import offer_to_registry, registry_path
-    from mrtpp.report.build import build_report, grid_rows
-    from mrtpp.report.tables import summarise
-
-    with _progress() as bar:
-        matrix_task = bar.add_task("cost matrices", total=None)
-        run_task = bar.add_task("solves", total=None, visible=False)
-
-        def on_matrix(spec, trial, done, total):
-            bar.update(matrix_task, description=f"{config.planner} matrices {spec} trial {trial}",
-                       completed=done, total=total)
-
-        def on_start(count):
-            bar.update(matrix_task, visible=False)
-            bar.update(run_task, total=count, visible=True)
-
-        def on_row(row):
-            bar.update(run_task, advance=1, description=f"{row['instance']} t{row['trial']} {row['solver']}: "
-                                                          f"{row['status']}")
-
-        try:
-            with _termination_as_interrupt():
-                summary = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
+            try:
+                with termination_as_interrupt():
+                    run = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
                                    redo_shared=retry_shared, store=store, on_matrix=on_matrix, on_start=on_start,
                                    on_row=on_row)
-        except KeyboardInterrupt:
-            console.print("interrupted: every finished run is stored; run the same command again to resume")
-            raise typer.Exit(130)
-    rows = store.rows()
-    known = offer_to_registry(store.best_known(), best_known_file)
-    best = {key: entry.max_distance_m for key, entry in known.items()}
-    written = build_report(name, config, rows, results_dir, best_known=known)
-    table = summarise(grid_rows(config, rows), [e.label for e in config.solvers], config.group_instances(), best)
-    view = Table(title=f"{name}: largest route and solve time (mean ± std over trials)")
-    for column in ("instance", "solver", "n", "time (s)", "largest (km)", "LB (km)", "gap %", "BK (km)", "gap BK %",
-                   "fail", "infeas"):
-        view.add_column(column, justify="right", no_wrap=True)
-    for r in table.itertuples():
-        view.add_row(r.instance, r.solver, str(r.trials), f"{r.time_s_mean:.3g} ± {r.time_s_std:.2g}",
-                     f"{r.dist_km_mean:.2f} ± {r.dist_km_std:.2f}", f"{r.lb_km_mean:.2f}", f"{r.gap_pct_mean:.2f}",
-                     f"{r.best_known_km:.2f}", f"{r.gap_best_known_pct_mean:.2f}", str(r.timeouts + r.crashes),
-                     str(r.infeasible))
-    out.print(view)
-    timeouts = int(table["timeouts"].sum()) if not table.empty else 0
-    crashes = int(table["crashes"].sum()) if not table.empty else 0
-    infeasible = int(table["infeasible"].sum()) if not table.empty else 0
-    out.print(f"runs: {summary.runs} new, {summary.skipped} already stored")
-    out.print(f"in the grid: {timeouts} timeouts (scored as the paper scores them), {crashes} crashes, "
-              f"{infeasible} infeasible solutions")
-    out.print(f"wall time: {summary.wall_time_s:.1f} s; wrote " + ", ".join(str(p) for p in written))
-    out.print(f"best-known solutions: {len(known)} in {registry_path(best_known_file)}")
-    if crashes:
-        raise typer.Exit(1)
+            except KeyboardInterrupt:
+                console.print("interrupted: every finished run is stored; run the same command again to resume")
+                raise typer.Exit(130)
+        written, summary, known = finish_grid(name, config, store, results_dir, best_known_file)
+        _table(summary.title, summary.columns, summary.rows, no_wrap=True)
+        out.print(f"runs: {run.runs} new, {run.skipped} already stored")
+        out.print(summary.totals_line())
+        out.print(f"wall time: {run.wall_time_s:.1f} s; wrote " + ", ".join(str(p) for p in written))
+        out.print(f"best-known solutions: {len(known)} in {registry_path(best_known_file)}")
+        if summary.crashes:
+            raise typer.Exit(1)
 
 
 @app.command()
@@ -468,16 +312,10 @@ def bench(
     results folder, named after what differs (``bench-T200R50-medium-limit60s``); trials and solvers
     extend the grid.
     """
-    from dataclasses import replace
+    from mrtpp.bench.config import bench_grid
 
-    from mrtpp.bench.config import Group, load_config, solver_entries, with_overrides
-    from mrtpp.scenario import parse_spec
-
-    name = parse_spec(spec).name
-    defaults = load_config("bench")
-    defaults = replace(defaults, name=f"bench-{name}", groups=(Group("", (name,)),))
-    config, note = with_overrides(defaults, trials=trials, map=map_spec, planner=planner, time_limit_s=time_limit_s,
-                                  budget_s=budget_s, solvers=solver_entries(solvers) if solvers else None)
+    config, defaults, note = bench_grid(spec, trials=trials, solvers=solvers, map=map_spec, planner=planner,
+                                        time_limit_s=time_limit_s, budget_s=budget_s)
     if note:
         console.print(note)
     _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed, retry_shared, best_known_file)
@@ -628,44 +466,21 @@ def report(
     The gaps to the best-known come from the registry (--best-known) merged with the store's own table,
     and the merge is written back to the registry.
     """
-    from mrtpp.bench.config import config_from_dict
-    from mrtpp.bench.store import ResultsStore
-    from mrtpp.best_known import offer_to_registry, registry_path
-    from mrtpp.report.build import build_report, grid_rows
+    from mrtpp.bench.verify import verify_grids
+    from mrtpp.report.build import rebuild_grid, report_store
 
-    if not (results_dir / "runs.sqlite").exists():
-        raise InputError(f"{results_dir}: no runs.sqlite here; run `mrtpp bench` first")
-    with ResultsStore(results_dir) as store:
-        grids, rows, stored_best = store.grids(), store.rows(), store.best_known()
-    known = offer_to_registry(stored_best, best_known_file)
-    out.print(f"{results_dir / 'runs.sqlite'}: {len(grids)} grid(s), {len(rows)} stored runs; {len(stored_best)} "
-              f"best-known solutions stored, {len(known)} in {registry_path(best_known_file)}")
+    grids, rows, known, line = report_store(results_dir, best_known_file)
+    out.print(line)
     for name, data in sorted(grids.items()):
-        config = config_from_dict(data)
-        written = build_report(name, config, rows, results_dir, best_known=known)
-        out.print(f"{name}: {len(grid_rows(config, rows))} runs; map {config.map}, {config.planner}, limit "
-                  f"{config.time_limit_s:g} s, budget {config.budget_s:g} s -> " + ", ".join(str(p) for p in written))
+        out.print(rebuild_grid(name, data, rows, results_dir, known))
     if verify > 0:
-        _verify_grids(grids, rows, verify, results_dir)
-
-
-def _verify_grids(grids: dict, rows: list[dict], sample: int, results_dir: Path) -> None:
-    """``report --verify``: rerun stored deterministic runs of every grid; exit 1 on any difference."""
-    from mrtpp.bench.config import config_from_dict
-    from mrtpp.bench.verify import verify
-
-    failed = checked = 0
-    for name, data in sorted(grids.items()):
-        def on_check(check, grid=name):
+        def on_check(grid, check):
             out.print(f"verify {grid}: {check.instance} t{check.trial} {check.solver}: "
                       f"{'same' if check.same else 'DIFFERENT'} ({check.detail})")
-        checks = verify(config_from_dict(data), rows, sample=sample, cache_dir=results_dir / "cache",
-                        workers=os.cpu_count() or 1, on_check=on_check)
-        checked += len(checks)
-        failed += sum(not c.same for c in checks)
-    out.print(f"verify: {checked - failed} of {checked} reruns gave the stored routes")
-    if failed:
-        raise typer.Exit(1)
+        checked, failed = verify_grids(grids, rows, sample=verify, cache_dir=results_dir / "cache", on_check=on_check)
+        out.print(f"verify: {checked - failed} of {checked} reruns gave the stored routes")
+        if failed:
+            raise typer.Exit(1)
 
 
 @store_app.command("upgrade")
@@ -695,24 +510,15 @@ def best_known_improve(
     best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
 ) -> None:
     """Spend long budgets of the strongest anytime solvers to lower the stored best-known solutions."""
-    from dataclasses import replace
-
-    from mrtpp.bench.config import Group, load_config, validate_grid
-    from mrtpp.bench.improve import default_improvers, improve, improvement_config
+    from mrtpp.bench.improve import draw_lines, improve, improvement_grid
     from mrtpp.bench.store import CoordinatorLock, ResultsStore
-    from mrtpp.best_known import load_best_known, merge, offer_to_registry, registry_path
-    from mrtpp.scenario import parse_spec
+    from mrtpp.best_known import offer_to_registry, registry_path, registry_with
 
-    if trials < 1 or seeds < 1 or not budget_s > 0:
-        raise InputError("--trials and --seeds must be at least 1 and --budget positive")
-    name = parse_spec(spec).name
-    base = replace(load_config("bench"), name=f"best-known-{name}", groups=(Group("", (name,)),), trials=trials,
-                   **{k: v for k, v in {"map": map_spec, "planner": planner}.items() if v is not None})
-    config = improvement_config(base, tuple(_csv_list(solvers)) if solvers else default_improvers(), budget_s)
-    validate_grid(config)
+    config = improvement_grid(spec, trials=trials, budget_s=budget_s, seeds=seeds, map_spec=map_spec, planner=planner,
+                              solvers=tuple(_csv_list(solvers)) if solvers else None)
     executor, workers = _executor(workers, None, timing=False)
     with CoordinatorLock(results_dir), ResultsStore(results_dir) as store:
-        before = merge(load_best_known(registry_path(best_known_file)), store.best_known())
+        before = registry_with(store.best_known(), best_known_file)
         with _progress() as bar:
             task = bar.add_task("improve", total=None)
 
@@ -724,11 +530,8 @@ def best_known_improve(
             improved = improve(config, store, executor, seeds=seeds, workers=workers, cache_dir=results_dir / "cache",
                                on_start=lambda count: bar.update(task, total=count), on_result=on_result)
         merged = offer_to_registry(store.best_known(), best_known_file)
-    for key, entry in sorted(merged.items(), key=lambda item: item[1].instance):
-        if entry.instance.endswith(tuple(f":{name}-t{trial}" for trial in range(trials))):
-            old = before.get(key)
-            was = f"{old.max_distance_m:.1f} m" if old else "none"
-            out.print(f"{entry.instance}: {entry.max_distance_m:.1f} m by {entry.solver} (was {was})")
+    for line in draw_lines(config, merged, before):
+        out.print(line)
     out.print(f"{improved} best-known solution(s) improved; registry {registry_path(best_known_file)}")
 
 
@@ -739,44 +542,10 @@ def best_known_show(
     best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
 ) -> None:
     """Say who found the registry's best-known solutions, over all of it and per grid of a results folder."""
-    from mrtpp.bench.config import config_from_dict
-    from mrtpp.bench.store import ResultsStore
-    from mrtpp.best_known import attribution_line, load_best_known, merge, registry_path
-    from mrtpp.report.build import best_known_attribution, grid_rows
+    from mrtpp.report.build import attribution_lines
 
-    path = registry_path(best_known_file)
-    known = load_best_known(path)
-    grids, rows = {}, []
-    if results_dir is not None:
-        if not (results_dir / "runs.sqlite").exists():
-            raise InputError(f"{results_dir}: no runs.sqlite here")
-        with ResultsStore(results_dir) as store:
-            grids, rows, stored = store.grids(), store.rows(), store.best_known()
-        known = merge(known, stored)  # what `mrtpp report` would use (nothing is written)
-    out.print(f"{path}: " + attribution_line(known, known, what="its"))
-    for name, data in sorted(grids.items()):
-        out.print(f"{name}: " + best_known_attribution(grid_rows(config_from_dict(data), rows), known))
-
-
-def _perf_inflation() -> None:
-    """``perf --inflation``: the perf T200R20 instance (exact matrices) solved alone and beside a search."""
-    from mrtpp.bench.inflation import BUSY_SOLVER, measure_inflation
-    from mrtpp.costs import build_cost_matrices
-    from mrtpp.maps import load_map
-    from mrtpp.perf.workloads import PERF_SEED
-    from mrtpp.problem import Problem
-    from mrtpp.scenario import draw_instance
-
-    pmap = load_map("large")
-    instance = draw_instance(pmap, "T200R20", PERF_SEED)
-    matrices = build_cost_matrices(pmap, instance, "exact", workers=os.cpu_count() or 1, cache_dir=None)
-    problem = Problem.from_matrices("T200R20", instance.robots, instance.tasks, matrices.C_rt, matrices.C_t,
-                                    matrices.C_tr, map=pmap.name)
-    with console.status("inflation") as status:
-        result = measure_inflation(problem, progress=lambda text: status.update(f"inflation: {text}"))
-    for name, figures in result.items():
-        out.print(f"{name}: {1000 * figures['alone_s']:.2f} ms alone, {1000 * figures['beside_s']:.2f} ms beside "
-                  f"{BUSY_SOLVER}: {figures['ratio']:.2f}x (medians of 5, interleaved)")
+    for line in attribution_lines(best_known_file, results_dir):
+        out.print(line)
 
 
 @app.command()
@@ -795,16 +564,16 @@ def perf(
 ) -> None:
     """Time fixed workloads (medians); with --check or --against, beside another revision in the same run."""
     from mrtpp.perf.check import load_baseline
-    from mrtpp.perf.session import run_perf, save_current_baseline
+    from mrtpp.perf.session import check_options, inflation_report, run_perf, save_current_baseline
     from mrtpp.perf.workers import WorkerError
 
     if inflation:
-        _perf_inflation()
+        with console.status("inflation") as status:
+            lines = inflation_report(progress=lambda text: status.update(f"inflation: {text}"))
+        for line in lines:
+            out.print(line)
         return
-    if not tolerance > 0:
-        raise InputError(f"--tolerance {tolerance:g}: expected a positive fraction (0.30 = 30%)")
-    if save_baseline_file is not None and (check_file or against):
-        raise InputError("--save-baseline measures HEAD alone; give it without --check and --against")
+    check_options(tolerance, save_baseline_file, check_file, against)
     begin = time.perf_counter()
     try:
         with console.status("perf") as status:
@@ -820,9 +589,8 @@ def perf(
     except WorkerError as err:
         print(f"perf: {err}", file=sys.stderr)
         raise typer.Exit(1) from None
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    out_file.write_text(json.dumps(finished.document, indent=1))
-    _print_perf(finished, quick, time.perf_counter() - begin)
+    finished.write(out_file)
+    _table(f"mrtpp perf{' --quick' if quick else ''} ({time.perf_counter() - begin:.0f} s)", *finished.table())
     out.print(f"wrote {out_file}")
     for line in finished.notes:
         print(f"perf: {line}", file=sys.stderr)
@@ -831,31 +599,4 @@ def perf(
             print(f"perf regression: {line}", file=sys.stderr)
         if finished.problems:
             raise typer.Exit(1)
-        metrics, quality = finished.document["metrics"], finished.document["quality"]
-        timed = sum(1 for metric in metrics.values() if metric["checked"] and "ratio" in metric)
-        speed = f"{timed} metrics within {100 * tolerance:.0f}%" if finished.side_by_side else "timings not compared"
-        out.print(f"perf check against revision {finished.revision[:12]}: pass ({speed}, {len(quality)} quality "
-                  "figures)")
-
-
-def _print_perf(finished, quick: bool, elapsed_s: float) -> None:
-    """The end-of-run table: medians per tree and, side by side, the paired ratio and its spread."""
-    from rich.table import Table
-
-    from mrtpp.perf.check import BASELINE, TESTED
-
-    view = Table(title=f"mrtpp perf{' --quick' if quick else ''} ({elapsed_s:.0f} s)")
-    columns = ["metric", TESTED] + ([BASELINE, "ratio", "ratio IQR %"] if finished.side_by_side else []) + ["reps"]
-    for column in columns:
-        view.add_column(column, justify="right")
-    for name, metric in finished.document["metrics"].items():
-        median = metric["median"]
-        cells = [name + ("" if metric["checked"] else " (not checked)"), f"{median[TESTED]:.4g} {metric['unit']}"]
-        if finished.side_by_side and "ratio" in metric:
-            cells += [f"{median[BASELINE]:.4g} {metric['unit']}", f"{metric['ratio']:.2f}",
-                      f"{metric['ratio_spread_pct']:.1f}"]
-        elif finished.side_by_side:
-            cells += ["new", "", ""]
-        cells.append(f"{metric['repetitions']}{' (2nd look)' if metric.get('measurements') == 2 else ''}")
-        view.add_row(*cells)
-    out.print(view)
+        out.print(finished.verdict(tolerance))

@@ -187,6 +187,43 @@ def test_short_solves_are_timed_as_the_median_of_repeated_calls(test_solvers):
     assert routes == [[1, 3, 5, 7], [0, 2, 4, 6]]  # the first call's routes
 
 
+def test_plan_times_its_solve_as_a_benchmark_child_does(tmp_path, test_solvers):
+    import json
+
+    from mrtpp.bench.isolation import REPEAT_CALLS, solve_once
+    from mrtpp.bench.plan import SolveFailed, plan_problem
+    from mrtpp.bench.runner import pending_jobs
+    from mrtpp.problem import problem_to_dict
+
+    config = small_config([SolverEntry("auction", "auction")], groups=(Group("g", ("T8R2",)),), trials=1)
+    problem = pending_jobs(config, set(), cache_dir=None, workers=1)[0].problem
+    path = tmp_path / "problem.json"
+    path.write_text(json.dumps(problem_to_dict(problem)))
+    planned = plan_problem(path, "auction")
+    _, _, routes, info, _ = solve_once(problem, "auction", {}, 600.0, 0)
+    assert planned.solution.routes == routes and planned.evaluation.feasible
+    assert planned.solution.info["timed_calls"] == info["timed_calls"] == REPEAT_CALLS  # the median of seven
+    assert planned.document["solve_time_s"] == planned.solve_time_s <= planned.solution.info["first_call_s"] + 1.0
+    restless = plan_problem(path, "restless")  # other routes on a repeated call: the first call alone counts
+    info = restless.solution.info
+    assert info["timed_calls"] == 1 and restless.solve_time_s == info["first_call_s"]
+    with pytest.raises(SolveFailed, match="solver 'raising' failed on .*: RuntimeError: deliberate failure"):
+        plan_problem(path, "raising")
+
+
+def test_a_timing_grid_runs_one_solve_at_a_time_unless_told_and_says_so():
+    from mrtpp.bench.executors import TIMING_WORKERS, make_executor
+
+    executor, cores, note = make_executor(None, None)
+    assert executor.workers == TIMING_WORKERS == 1 and note is None and cores >= 1
+    executor, _, note = make_executor(2, None)
+    assert executor.workers == 2 and note.startswith("--workers 2: 2 solves at a time share this machine's")
+    executor, cores, note = make_executor(None, None, timing=False)
+    assert executor.workers == cores and note is None
+    with pytest.raises(InputError, match="--workers 0: needs at least one worker"):
+        make_executor(0, None)
+
+
 def test_kernels_are_compiled_before_the_first_timed_run(tmp_path, test_solvers):
     # the first warm-up takes 2 s, past the 0.5 s limit plus grace: it must happen outside the runs
     entry = SolverEntry("cold-cache", "cold-cache", {"cache_file": str(tmp_path / "kernels")})

@@ -12,7 +12,7 @@ import pytest
 
 from mrtpp.bench.config import BenchConfig, Group, SolverEntry
 from mrtpp.bench.executors import LocalExecutor
-from mrtpp.bench.improve import improve, improvement_config
+from mrtpp.bench.improve import draw_lines, improve, improvement_config, improvement_grid
 from mrtpp.bench.runner import run_grid
 from mrtpp.bench.store import ResultsStore
 from mrtpp.best_known import (DEFAULT_REGISTRY, REGISTRY_ENV, BestKnown, attribution_line, found_by, load_best_known,
@@ -131,6 +131,21 @@ def test_improve_lowers_the_best_known_with_budgeted_searches(tmp_path):
     assert after.max_distance_m <= before.max_distance_m
     with pytest.raises(InputError, match="not an anytime search"):
         improvement_config(base, ("auction",), budget_s=1.0)
+
+
+def test_improve_takes_the_bench_draws_of_its_spec_and_lists_only_them():
+    config = improvement_grid("T8R2", trials=1, budget_s=2.0, seeds=1, solvers=("auction-ls",), planner="exact")
+    assert config.name == "best-known-T8R2" and config.planner == "exact" and config.trials == 1
+    assert [e.name for e in config.solvers] == ["auction-ls"] and (config.budget_s, config.time_limit_s) == (2.0, 12.0)
+    merged = {key: BestKnown(key, f"large:exact:{name}", 1000.0, [], "auction-ls", "")
+              for key, name in (("a", "T8R2-t0"), ("b", "T8R2-t1"), ("c", "T80R2-t0"))}
+    assert draw_lines(config, merged, {"a": entry("a", 1100.0)}) == [
+        "large:exact:T8R2-t0: 1000.0 m by auction-ls (was 1100.0 m)"]
+    assert draw_lines(config, merged, {}) == ["large:exact:T8R2-t0: 1000.0 m by auction-ls (was none)"]
+    with pytest.raises(InputError, match="--trials and --seeds must be at least 1"):
+        improvement_grid("T8R2", trials=1, budget_s=0.0, seeds=1)
+    with pytest.raises(InputError, match="not an anytime search"):
+        improvement_grid("T8R2", trials=1, budget_s=1.0, seeds=1, solvers=("auction",))
 
 
 def _mrtpp(*args, registry=None, cwd=REPO):

@@ -139,6 +139,23 @@ def test_plan_reference_reproduces_the_released_routes(test_data, tmp_path):
     assert result.returncode == 1 and "more than" in result.stdout  # the released routes exceed max_tasks
 
 
+def test_reproduce_paths_runs_the_fig3_experiment_end_to_end(tmp_path):
+    # one pair per map; the medium and large envs on the smaller built-in maps, to stay within seconds
+    result = mrtpp("reproduce", "paths", "--tests", 1, "--map", "medium=small", "--map", "large=medium",
+                   "--results", tmp_path)
+    assert result.returncode == 0, result.stderr
+    summary = list(csv.DictReader((tmp_path / "paths.csv").open()))
+    assert [(r["env"], r["tests"]) for r in summary] == [(env, "1") for env in ("small", "medium", "large")
+                                                         for _ in range(6)]
+    assert {r["planner"] for r in summary} == {"ovs", "exact", "astar", "jps", "rrtstar", "neural-astar"}
+    assert all(r["collisions"] == "0" for r in summary)
+    assert "# Path planners (Fig. 3, Section V-A)" in result.stdout
+    assert result.stdout.strip().endswith(f"wrote {tmp_path / 'paths.csv'}, {tmp_path / 'paths.md'}, "
+                                          f"{tmp_path / 'paths.png'}")
+    assert (tmp_path / "paths.png").stat().st_size > 0
+    assert json.loads((tmp_path / "paths" / "large-cases.json").read_text())["map"] == "medium"
+
+
 def test_maps_figure_draws_the_builtin_maps_and_needs_the_paper_maps_only_when_asked(tmp_path):
     result = mrtpp("maps", "figure", "--out", tmp_path / "maps.png", cwd=tmp_path)
     assert result.returncode == 0, result.stderr

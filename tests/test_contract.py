@@ -83,6 +83,21 @@ def test_a_plug_in_planner_builds_matrices_pair_by_pair(monkeypatch):
         np.testing.assert_allclose(getattr(plain, name), getattr(ovs, name), rtol=0, atol=1e-9)
 
 
+def test_plan_checks_compat_and_budget_against_what_the_solver_declares():
+    from mrtpp.bench.plan import plan_settings
+
+    assert plan_settings(registry.task_solver("lrca"), "lrca", "reference", None, 600.0) == {"compat": "reference"}
+    with pytest.raises(InputError, match="solver 'plain' has no --compat mode"):
+        plan_settings(PlainSolver, "plain", "reference", None, 600.0)
+    with pytest.raises(InputError, match="'sideways': expected 'reference' or 'default'"):
+        plan_settings(registry.task_solver("lrca"), "lrca", "sideways", None, 600.0)
+    assert plan_settings(BudgetedSolver, "budgeted", None, 5.0, 600.0) == {"budget_s": 5.0}
+    with pytest.raises(InputError, match="solver 'plain' is not an anytime search"):
+        plan_settings(PlainSolver, "plain", None, 5.0, 600.0)
+    with pytest.raises(InputError, match="must be positive and below --time-limit 10"):
+        plan_settings(BudgetedSolver, "budgeted", None, 10.0, 10.0)
+
+
 def test_settings_come_from_a_named_profile_and_unknown_ones_are_input_errors():
     from baselines.tasks.cbba import CBBASettings
     from baselines.tasks.lkh3 import LKH3Solver

@@ -6,13 +6,18 @@ as ``mrtpp reproduce paths`` does.
 
 from __future__ import annotations
 
+import itertools
 import json
+import time
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from mrtpp.bench import queries
 from mrtpp.bench.paths import SUMMARY_COLUMNS, load_paths_config, run_paths_experiment
+from mrtpp.bench.queries import CASE_COLUMNS, case_summaries, plan_cases, timed_queries
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map
 from mrtpp.planning.cases import load_path_cases
@@ -111,3 +116,54 @@ def test_bad_scenarios_are_input_errors(tmp_path):
         load_paths_config(path)
     with pytest.raises(InputError, match="no such env"):
         _config(tmp_path, map_overrides={"huge": "small"})
+
+
+class CountingPlanner:
+    """Records every query (each takes 5 ms, finds no path) and reports the calls so far as its expansions."""
+
+    def __init__(self) -> None:
+        self.calls = []
+        self.last_expansions = None
+
+    def plan(self, start, goal):
+        self.calls.append((float(start[0]), float(goal[0])))
+        time.sleep(0.005)
+        self.last_expansions = len(self.calls)
+        return None
+
+
+def test_timed_queries_warm_up_once_then_time_each_plan_call_alone():
+    planner = CountingPlanner()
+    starts = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])
+    timed = timed_queries(planner, starts, starts + 10.0)
+    assert planner.calls == [(1.0, 11.0)]  # the untimed warm-up on the first pair, before any query is asked for
+    seen = []
+    for query in timed:
+        time.sleep(0.05)  # what the caller does between queries (the audit) is outside the clock
+        seen.append(query)
+    assert planner.calls == [(1.0, 11.0), (1.0, 11.0), (2.0, 12.0), (3.0, 13.0)]
+    assert [q.case for q in seen] == [0, 1, 2] and all(q.path is None for q in seen)
+    assert all(5.0 <= q.time_ms < 50.0 for q in seen)
+    assert [q.expansions for q in seen] == [2, 3, 4]  # read after each timed call
+    assert all(q.encoder_ms is None for q in seen)  # the contract's default: not measured
+
+
+def test_the_experiment_and_mrtpp_paths_time_queries_with_the_one_loop(tmp_path, monkeypatch):
+    ticks = itertools.count(step=0.25)  # every clock reading 0.25 s after the last: each query takes 250 ms
+    monkeypatch.setattr(queries, "time", SimpleNamespace(perf_counter=lambda: next(ticks)))
+    config = _config(tmp_path)
+    run_paths_experiment(config, tmp_path / "results", tests=2)
+    for name in config.planners:
+        raw = pd.read_csv(tmp_path / "results" / "paths" / f"small-{name}.csv")
+        assert list(raw["time_ms"]) == [250.0, 250.0] and set(raw["status"]) == {"ok"}, name
+    pmap = load_map("small")
+    cases = load_path_cases(tmp_path / "results" / "paths" / "small-cases.json", pmap)
+    calls = []
+    rows = plan_cases(pmap, cases, ["ovs", "exact"], progress=lambda *call: calls.append(call))
+    assert list(rows[0]) == CASE_COLUMNS
+    assert [(r["case"], r["planner"], r["time_ms"]) for r in rows] == [
+        (0, "ovs", "250.0000"), (1, "ovs", "250.0000"), (0, "exact", "250.0000"), (1, "exact", "250.0000")]
+    assert calls == [("ovs", 0, 2), ("ovs", 1, 2), ("ovs", 2, 2), ("exact", 0, 2), ("exact", 1, 2), ("exact", 2, 2)]
+    lines = case_summaries(rows, ["ovs", "exact"])
+    assert lines[0].startswith("ovs    2 cases: median 250.000 ms, mean 250.000 ms, mean length ")
+    assert lines[1].endswith("0 failed, 0 colliding")

@@ -90,6 +90,33 @@ def test_nothing_is_measured_again_when_every_metric_is_within_tolerance():
     assert metrics["a"]["ratio"] == pytest.approx(1.1) and "measurements" not in metrics["a"]
 
 
+def test_the_end_of_run_table_and_the_verdict_line(tmp_path):
+    from mrtpp.perf.session import PerfRun
+
+    metrics = {"fast": {**_metric(1.0, 2.0), "measurements": 2},
+               "new": {"unit": "s", "checked": False, "repetitions": 3, "median": {TESTED: 0.5}}}
+    run = PerfRun({"metrics": metrics, "quality": QUALITY}, revision="0123456789abcdef", side_by_side=True)
+    columns, rows = run.table()
+    assert columns == ["metric", TESTED, BASELINE, "ratio", "ratio IQR %", "reps"]
+    assert rows == [["fast", "1 ms", "2 ms", "0.50", "5.0", "9 (2nd look)"],
+                    ["new (not checked)", "0.5 s", "new", "", "", "3"]]
+    assert run.verdict(0.3) == ("perf check against revision 0123456789ab: pass (1 metrics within 30%, "
+                                "1 quality figures)")
+    alone = PerfRun({"metrics": {"fast": _metric(1.0, 2.0)}, "quality": {}})
+    assert alone.table() == (["metric", TESTED, "reps"], [["fast", "1 ms", "9"]])
+    assert json.loads(alone.write(tmp_path / "deep" / "perf.json").read_text()) == alone.document
+
+
+def test_the_options_are_checked_before_anything_is_timed():
+    from mrtpp.perf.session import check_options
+
+    check_options(0.3, None, None, "HEAD~1")
+    with pytest.raises(InputError, match="--tolerance 0: expected a positive fraction"):
+        check_options(0.0, None, None, None)
+    with pytest.raises(InputError, match="--save-baseline measures HEAD alone"):
+        check_options(0.3, "baseline.json", None, "HEAD~1")
+
+
 def test_baseline_file_round_trip_and_clear_errors(tmp_path):
     path = save_baseline(tmp_path / "perf-baseline.json", Baseline("c" * 40, QUALITY, "2026-12-18T00:00:00+00:00"))
     assert load_baseline(path) == Baseline("c" * 40, QUALITY, "2026-12-18T00:00:00+00:00")

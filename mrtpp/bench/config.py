@@ -218,6 +218,19 @@ def with_overrides(config: BenchConfig, **overrides) -> tuple[BenchConfig, str |
     return _checked(replace(config, **given), "command line"), note
 
 
+def bench_grid(spec: str, *, solvers: str | None = None, **overrides) -> tuple[BenchConfig, BenchConfig, str | None]:
+    """``mrtpp bench SPEC``: ``(config, defaults, note)`` of the grid ``bench-<SPEC>``.
+
+    ``defaults`` is the ``bench`` scenario for that one spec, ``config`` it with the command-line options
+    (``solvers`` as ``--solvers`` takes them, :func:`solver_entries`; the others as :func:`with_overrides`
+    takes them, ``None`` = keep) and ``note`` the line :func:`with_overrides` may give.
+    """
+    name = parse_spec(spec).name
+    defaults = replace(load_config("bench"), name=f"bench-{name}", groups=(Group("", (name,)),))
+    config, note = with_overrides(defaults, **overrides, solvers=solver_entries(solvers) if solvers else None)
+    return config, defaults, note
+
+
 def grid_name(config: BenchConfig, defaults: BenchConfig) -> str:
     """``config.name`` plus a readable token for every identity setting that differs from ``defaults``.
 

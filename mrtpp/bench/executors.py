@@ -8,6 +8,7 @@ share cores and inflate every measured time.
 
 from __future__ import annotations
 
+import os
 import time
 from collections import deque
 from dataclasses import replace
@@ -20,6 +21,34 @@ from mrtpp.errors import InputError
 Done = Callable[[object, SolveOutcome], None]
 COMPILE_LIMIT_S = 900.0
 """Longest a solver's first warm-up may take (seconds): a cold numba compile on a busy machine."""
+TIMING_WORKERS = 1
+"""Solves at a time in a timing grid unless ``--workers`` says otherwise."""
+
+
+def check_workers(workers: int | None) -> None:
+    """``--workers``: none given, or at least one."""
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers {workers}: needs at least one worker")
+
+
+def make_executor(workers: int | None, scheduler: str | None, timing: bool = True):
+    """``(executor, cores, note)``: where the solves run, the local processes for building matrices, a warning.
+
+    A timing grid runs one solve at a time by default (:data:`TIMING_WORKERS`): solves beside each other
+    share cores and memory bandwidth and their times are inflated (see the README). Asking for more gives
+    ``note``, one line saying so (else ``None``). Matrices are built on every core either way (their time
+    is not a solve). With ``scheduler`` the solves run on that Dask cluster.
+    """
+    check_workers(workers)
+    cores = os.cpu_count() or 1
+    if scheduler:
+        return DaskExecutor(scheduler), cores, None
+    solves = workers or (TIMING_WORKERS if timing else cores)
+    note = None
+    if timing and solves > 1:
+        note = (f"--workers {solves}: {solves} solves at a time share this machine's {cores} cores, so the "
+                f"solve times stored will be inflated (each row records how many ran at once)")
+    return LocalExecutor(solves), cores, note
 
 
 class LocalExecutor:

@@ -14,11 +14,12 @@ from pathlib import Path
 from typing import Callable
 
 from mrtpp import registry
-from mrtpp.bench.config import BenchConfig, SolverEntry
+from mrtpp.bench.config import BenchConfig, Group, SolverEntry, load_config, validate_grid
 from mrtpp.bench.runner import make_row, pending_jobs, solver_label
 from mrtpp.bench.store import ResultsStore
 from mrtpp.best_known import BestKnown
 from mrtpp.errors import InputError
+from mrtpp.scenario import parse_spec
 from mrtpp.solver import declared
 
 IMPROVERS = ("lkh3-minmax", "auction-ls", "ortools-minmax")  # the strongest anytime searches, when registered
@@ -42,6 +43,40 @@ def improvement_config(config: BenchConfig, solvers: tuple[str, ...], budget_s: 
             raise InputError(f"solver '{name}' is not an anytime search; best-known improve runs budgeted searches")
     return replace(config, solvers=tuple(SolverEntry(name, name) for name in solvers), budget_s=budget_s,
                    time_limit_s=max(budget_s * 1.5, budget_s + 10.0))
+
+
+def improvement_grid(spec: str, *, trials: int, budget_s: float, seeds: int, solvers: tuple[str, ...] | None = None,
+                     map_spec: str | None = None, planner: str | None = None) -> BenchConfig:
+    """``mrtpp best-known improve SPEC``: the draws of ``mrtpp bench SPEC`` (its scenario, map and planner
+    unless given), the improvers (``solvers``; ``None``: :func:`default_improvers`) and their budget, validated.
+
+    Raises
+    ------
+    InputError
+        ``trials`` or ``seeds`` below 1, a budget that is not positive, or a grid :func:`improvement_config`
+        or :func:`~mrtpp.bench.config.validate_grid` rejects.
+    """
+    if trials < 1 or seeds < 1 or not budget_s > 0:
+        raise InputError("--trials and --seeds must be at least 1 and --budget positive")
+    name = parse_spec(spec).name
+    base = replace(load_config("bench"), name=f"best-known-{name}", groups=(Group("", (name,)),), trials=trials,
+                   **{k: v for k, v in {"map": map_spec, "planner": planner}.items() if v is not None})
+    config = improvement_config(base, default_improvers() if solvers is None else tuple(solvers), budget_s)
+    validate_grid(config)
+    return config
+
+
+def draw_lines(config: BenchConfig, merged: dict[str, BestKnown], before: dict[str, BestKnown]) -> list[str]:
+    """One line per draw of the improvement grid ``config`` in ``merged``: its best-known now, and before."""
+    name = config.groups[0].instances[0]
+    suffixes = tuple(f":{name}-t{trial}" for trial in range(config.trials))
+    lines = []
+    for key, entry in sorted(merged.items(), key=lambda item: item[1].instance):
+        if entry.instance.endswith(suffixes):
+            old = before.get(key)
+            was = f"{old.max_distance_m:.1f} m" if old else "none"
+            lines.append(f"{entry.instance}: {entry.max_distance_m:.1f} m by {entry.solver} (was {was})")
+    return lines
 
 
 def improve(config: BenchConfig, store: ResultsStore, executor, *, seeds: int, workers: int,

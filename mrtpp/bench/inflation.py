@@ -45,3 +45,10 @@ def measure_inflation(problem: Problem, repetitions: int = 5, solvers: tuple[str
         alone, beside = statistics.median(measured["alone"]), statistics.median(measured["beside"])
         result[name] = {"alone_s": alone, "beside_s": beside, "ratio": beside / alone}
     return result
+
+
+def inflation_lines(result: dict[str, dict[str, float]], repetitions: int = 5) -> list[str]:
+    """One line per solver of :func:`measure_inflation`'s ``result`` (of ``repetitions`` repetitions)."""
+    return [f"{name}: {1000 * figures['alone_s']:.2f} ms alone, {1000 * figures['beside_s']:.2f} ms beside "
+            f"{BUSY_SOLVER}: {figures['ratio']:.2f}x (medians of {repetitions}, interleaved)"
+            for name, figures in result.items()]

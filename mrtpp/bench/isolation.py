@@ -2,9 +2,9 @@
 
 The child (forked, in its own process group so that a solver's own helper processes die with it) builds
 the solver, calls ``solve``, times that call alone with ``time.perf_counter`` (the median of a few calls
-when one takes under 0.1 s, see :func:`solve_once`) and sends the routes back through a pipe. The parent
-never trusts anything else from the child: distances and feasibility are computed later by
-:func:`mrtpp.problem.evaluate`.
+when one takes under 0.1 s: :func:`timed_solve`, which ``mrtpp plan`` times with too) and sends the
+routes back through a pipe. The parent never trusts anything else from the child: distances and
+feasibility are computed later by :func:`mrtpp.problem.evaluate`.
 
 Outcomes: ``returned`` (routes came back), ``timeout`` (no answer by the limit plus the grace period: the
 process group is killed), ``crashed`` (the child died or raised; the message is kept).
@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 
 from mrtpp import registry
-from mrtpp.problem import Problem
+from mrtpp.problem import Problem, Solution
 from mrtpp.solver import declared
 
 _FORK = multiprocessing.get_context("fork")
@@ -54,33 +54,48 @@ def _timed_solve(instance, problem: Problem, time_limit_s: float, seed: int):
     return time.perf_counter() - begin, solution, [[int(task) for task in route] for route in solution.routes]
 
 
-def solve_once(problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> tuple:
-    """Build the solver, warm it up (untimed), time ``solve``: ``(status, time, routes, info, error)``.
+def timed_solve(instance, problem: Problem, time_limit_s: float, seed: int) -> tuple[float, Solution]:
+    """Time ``instance.solve`` (built and warmed up by the caller) as every benchmark run is timed.
 
     A call shorter than :data:`REPEAT_BELOW_S` is a few milliseconds of numba code whose single timing
     is dominated by the child's cold caches and first-touch page faults (up to 2x, more than the
     differences between such solvers): it is called again, up to :data:`REPEAT_CALLS` calls in all within
     :data:`REPEAT_TOTAL_S`, and the time is the median call (as ``mrtpp perf`` measures). The first call's
     time is kept in ``info["first_call_s"]``; should a repeated call return other routes (the solver is
-    not deterministic), the first call alone counts. The routes are always the first call's.
+    not deterministic), the first call alone counts.
+
+    Returns
+    -------
+    ``(solve_time_s, solution)``: the time, and the first call's routes (as ``int`` lists) with its
+    ``info`` and the timing keys added. A solver's exception propagates.
+    """
+    first_s, solution, routes = _timed_solve(instance, problem, time_limit_s, seed)
+    info = dict(solution.info)
+    if first_s < REPEAT_BELOW_S:
+        times_s = [first_s]
+        while len(times_s) < REPEAT_CALLS and sum(times_s) < REPEAT_TOTAL_S:
+            again_s, _, again = _timed_solve(instance, problem, time_limit_s, seed)
+            if again != routes:
+                times_s = [first_s]
+                info["timing"] = "first call only: a repeated call returned other routes"
+                break
+            times_s.append(again_s)
+        info.update(first_call_s=first_s, timed_calls=len(times_s))
+        return statistics.median(times_s), Solution(routes, info)
+    return first_s, Solution(routes, info)
+
+
+def solve_once(problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> tuple:
+    """Build the solver, warm it up (untimed), time ``solve``: ``(status, time, routes, info, error)``.
+
+    The time is :func:`timed_solve`'s (the median of up to :data:`REPEAT_CALLS` calls when one is short);
+    the routes are always the first call's. Any failure, building included, is a ``crashed`` outcome.
     """
     try:
         instance = registry.task_solver(solver)(**settings)
         declared(instance, "warm_up")()
-        first_s, solution, routes = _timed_solve(instance, problem, time_limit_s, seed)
-        info = dict(solution.info)
-        if first_s < REPEAT_BELOW_S:
-            times_s = [first_s]
-            while len(times_s) < REPEAT_CALLS and sum(times_s) < REPEAT_TOTAL_S:
-                again_s, _, again = _timed_solve(instance, problem, time_limit_s, seed)
-                if again != routes:
-                    times_s = [first_s]
-                    info["timing"] = "first call only: a repeated call returned other routes"
-                    break
-                times_s.append(again_s)
-            info.update(first_call_s=first_s, timed_calls=len(times_s))
-            return ("returned", statistics.median(times_s), routes, info, None)
-        return ("returned", first_s, routes, info, None)
+        solve_time_s, solution = timed_solve(instance, problem, time_limit_s, seed)
+        return ("returned", solve_time_s, solution.routes, solution.info, None)
     except BaseException as err:  # noqa: BLE001 - every failure of a solver is a recorded crash
         message = f"{type(err).__name__}: {err}".strip()
         return ("crashed", None, None, {}, message + "\n" + traceback.format_exc(limit=5))

@@ -34,7 +34,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import time
 import tomllib
 import zlib
 from dataclasses import dataclass, field, replace
@@ -45,6 +44,7 @@ import numpy as np
 import pandas as pd
 
 from mrtpp import paper_figures, registry
+from mrtpp.bench.queries import timed_queries
 from mrtpp.data_files import SCENARIO_DIR
 from mrtpp.errors import InputError
 from mrtpp.files import output_path
@@ -253,29 +253,24 @@ def _planner_kwargs(name: str, entry: MapEntry, config: PathsConfig) -> dict:
 
 def _run_planner(name: str, kwargs: dict, pmap, starts, goals, checker, time_limit_ms: float,
                  label: str, progress: Progress | None) -> pd.DataFrame:
-    """Plan every pair with one planner, each ``plan`` call timed alone."""
+    """Plan every pair with one planner, each ``plan`` call timed alone (:func:`mrtpp.bench.queries.timed_queries`)."""
     planner = registry.path_planner(name)(pmap, **kwargs)
-    planner.plan(starts[0], goals[0])
     rows = []
-    for case, (start, goal) in enumerate(zip(starts, goals)):
-        begin = time.perf_counter()
-        path = planner.plan(start, goal)
-        time_ms = 1000.0 * (time.perf_counter() - begin)
+    for query in timed_queries(planner, starts, goals):
+        path, time_ms = query.path, query.time_ms
         if time_ms > time_limit_ms:
             status = "timeout"
         else:
             status = "failed" if path is None else "ok"
-        expansions = declared(planner, "last_expansions")
-        encoder_ms = declared(planner, "last_encoder_ms")
         rows.append({
-            "case": case, "time_ms": time_ms,
+            "case": query.case, "time_ms": time_ms,
             "length_m": path.length_m if path is not None else np.nan, "status": status,
             "collision_free": int(checker.path_collision_free(path.points)) if path is not None else np.nan,
-            "expansions": expansions if expansions is not None else np.nan,
-            "encoder_ms": encoder_ms if encoder_ms is not None else np.nan,
+            "expansions": query.expansions if query.expansions is not None else np.nan,
+            "encoder_ms": query.encoder_ms if query.encoder_ms is not None else np.nan,
         })
         if progress is not None:
-            progress(label, case + 1, len(starts))
+            progress(label, query.case + 1, len(starts))
     return pd.DataFrame(rows, columns=RAW_COLUMNS)
 
 
@@ -512,7 +507,8 @@ def plot_paths(table: pd.DataFrame, out_png: str | os.PathLike) -> Path:
                                 ha="center", va="bottom", fontsize=8)
             ax.set_xticks(np.arange(len(searches)),
                           [f"{p}\n(jump points)" if p == "jps" else p for p in searches], rotation=30)
-            ax.set_yscale("log")
+            if np.isfinite(values).any():  # every search of this map may have failed: nothing to scale
+                ax.set_yscale("log")
             ax.set_ylabel("mean expansions (ours)")
             ax.grid(axis="y", alpha=0.3)
         if column == 0:

@@ -11,13 +11,16 @@ with its real distances. Rows are written by this (coordinating) process only, e
 from __future__ import annotations
 
 import json
+import os
+import signal
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
 
-from mrtpp.bench.config import BenchConfig, SolverEntry
+from mrtpp.bench.config import BenchConfig, SolverEntry, config_to_dict, grid_name
 from mrtpp.bench.isolation import SolveOutcome
 from mrtpp.bench.store import CoordinatorLock, ResultsStore
 from mrtpp.best_known import BestKnown, problem_digest
@@ -210,3 +213,36 @@ def run_grid(
 
     executor.run(jobs, config, finished)
     return RunSummary(len(jobs), total - len(jobs), failures, time.perf_counter() - begin)
+
+
+@contextmanager
+def claimed_grid(config: BenchConfig, defaults: BenchConfig, results_dir: str | Path):
+    """Lock and open ``<results_dir>/runs.sqlite`` and claim the grid there: yields ``(name, store)``.
+
+    ``name`` is :func:`mrtpp.bench.config.grid_name` of ``config`` against its scenario ``defaults``, with a
+    digest suffix when that name is taken by other settings (:meth:`ResultsStore.claim_grid`).
+    """
+    with CoordinatorLock(results_dir), ResultsStore(results_dir) as store:
+        yield store.claim_grid(grid_name(config, defaults), config_to_dict(config), config.identity()), store
+
+
+@contextmanager
+def termination_as_interrupt():
+    """Make SIGTERM stop a run the way Ctrl-C does: the running solve is killed, the store closed cleanly.
+
+    A run started in the background (``nohup``, ``&``) ignores SIGINT, so ``kill PID`` is how it is
+    stopped; without this the store would be left with its write-ahead log and the solve's process
+    group running on. Forked solver processes inherit the handler and simply exit on SIGTERM.
+    """
+    coordinator = os.getpid()
+
+    def interrupt(signum, frame):
+        if os.getpid() != coordinator:
+            os._exit(128 + signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

@@ -9,13 +9,14 @@ over solvers, instances and trials so a small ``N`` still touches every solver.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from itertools import zip_longest
 from pathlib import Path
 from typing import Callable
 
 from mrtpp import registry
-from mrtpp.bench.config import BenchConfig, grid_rows
+from mrtpp.bench.config import BenchConfig, config_from_dict, grid_rows
 from mrtpp.bench.executors import LocalExecutor
 from mrtpp.bench.runner import pending_jobs
 from mrtpp.solver import declared
@@ -70,3 +71,22 @@ def verify(config: BenchConfig, rows: list[dict], *, sample: int, cache_dir: Pat
 
     LocalExecutor(1).run(jobs, config, finished)
     return checks
+
+
+def verify_grids(grids: dict[str, dict], rows: list[dict], *, sample: int, cache_dir: Path | None,
+                 workers: int | None = None, on_check: Callable[[str, Check], None] | None = None) -> tuple[int, int]:
+    """:func:`verify` every stored grid (name to stored config), by name: ``(reruns, reruns that differed)``.
+
+    ``workers`` builds the matrices (default: every core); ``on_check(grid, check)`` follows every rerun.
+    """
+    workers = workers or os.cpu_count() or 1
+    failed = checked = 0
+    for name, data in sorted(grids.items()):
+        def report(check: Check, grid: str = name) -> None:
+            if on_check:
+                on_check(grid, check)
+        checks = verify(config_from_dict(data), rows, sample=sample, cache_dir=cache_dir, workers=workers,
+                        on_check=report)
+        checked += len(checks)
+        failed += sum(not c.same for c in checks)
+    return checked, failed

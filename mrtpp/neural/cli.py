@@ -92,6 +92,7 @@ def timing(
     from baselines.paths.neural_astar import NeuralAStarPlanner
     from mrtpp import registry
     from mrtpp.bench.paths import draw_pairs, load_paths_config
+    from mrtpp.bench.queries import timed_queries
     from mrtpp.maps import load_map
     from mrtpp.neural.encoder import CNNEncoder
 
@@ -106,15 +107,12 @@ def timing(
     begin = time.perf_counter()
     planner = NeuralAStarPlanner(pmap, robot_radius_m=entry.robot_radius_m, **settings)
     build_s = time.perf_counter() - begin
-    planner.plan(starts[0], goals[0])
     total, encoder, lengths, expansions = [], [], [], []
-    for start, goal in zip(starts, goals):
-        begin = time.perf_counter()
-        path = planner.plan(start, goal)
-        total.append(1000.0 * (time.perf_counter() - begin))
-        encoder.append(planner.last_encoder_ms)
-        lengths.append(path.length_m if path is not None else np.nan)
-        expansions.append(planner.last_expansions if planner.last_expansions is not None else np.nan)
+    for query in timed_queries(planner, starts, goals):
+        total.append(query.time_ms)
+        encoder.append(query.encoder_ms)
+        lengths.append(query.path.length_m if query.path is not None else np.nan)
+        expansions.append(query.expansions if query.expansions is not None else np.nan)
     x = CNNEncoder.inputs(planner.free2d, (0, 0), (planner.grid.ny - 1, planner.grid.nx - 1))
     full = []
     for _ in range(full_repeats):

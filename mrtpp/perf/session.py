@@ -7,6 +7,7 @@ revision of the history, quality figures against that revision's own, measured i
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -33,6 +34,52 @@ class PerfRun:
     notes: list[str] = field(default_factory=list)
     revision: str | None = None
     side_by_side: bool = False
+
+    def write(self, path: str | Path) -> Path:
+        """The document as a JSON file (its folder made if needed)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.document, indent=1))
+        return path
+
+    def table(self) -> tuple[list[str], list[list[str]]]:
+        """``(columns, rows)`` of the end-of-run table: medians per tree and, side by side, the paired ratio
+        and its spread; every cell text."""
+        columns = ["metric", TESTED] + ([BASELINE, "ratio", "ratio IQR %"] if self.side_by_side else []) + ["reps"]
+        rows = []
+        for name, metric in self.document["metrics"].items():
+            median = metric["median"]
+            cells = [name + ("" if metric["checked"] else " (not checked)"), f"{median[TESTED]:.4g} {metric['unit']}"]
+            if self.side_by_side and "ratio" in metric:
+                cells += [f"{median[BASELINE]:.4g} {metric['unit']}", f"{metric['ratio']:.2f}",
+                          f"{metric['ratio_spread_pct']:.1f}"]
+            elif self.side_by_side:
+                cells += ["new", "", ""]
+            cells.append(f"{metric['repetitions']}{' (2nd look)' if metric.get('measurements') == 2 else ''}")
+            rows.append(cells)
+        return columns, rows
+
+    def verdict(self, tolerance: float) -> str:
+        """The line of a passing check against :attr:`revision`: metrics within ``tolerance``, quality figures."""
+        metrics, quality = self.document["metrics"], self.document["quality"]
+        timed = sum(1 for metric in metrics.values() if metric["checked"] and "ratio" in metric)
+        speed = f"{timed} metrics within {100 * tolerance:.0f}%" if self.side_by_side else "timings not compared"
+        return f"perf check against revision {self.revision[:12]}: pass ({speed}, {len(quality)} quality figures)"
+
+
+def check_options(tolerance: float, save_baseline: str | Path | None, check_file: str | Path | None,
+                  against: str | None) -> None:
+    """``mrtpp perf``'s options: a positive tolerance, and ``--save-baseline`` alone.
+
+    Raises
+    ------
+    InputError
+        A tolerance that is not positive, or ``--save-baseline`` with ``--check`` or ``--against``.
+    """
+    if not tolerance > 0:
+        raise InputError(f"--tolerance {tolerance:g}: expected a positive fraction (0.30 = 30%)")
+    if save_baseline is not None and (check_file or against):
+        raise InputError("--save-baseline measures HEAD alone; give it without --check and --against")
 
 
 def _quality(samples: dict, label: str) -> dict[str, float]:
@@ -108,6 +155,16 @@ def _quality_only(quick: bool, baseline: Baseline, reason: str, say: Callable[[s
     problems = check({}, alone.document["quality"], baseline.quality)
     note = f"{reason}: timings not compared, only the quality figures (against the baseline file)"
     return PerfRun(alone.document, problems, [note], revision=baseline.revision)
+
+
+def inflation_report(progress: Callable[[str], None] | None = None) -> list[str]:
+    """``mrtpp perf --inflation``: the T200R20 perf problem (:func:`mrtpp.perf.workloads.perf_problem`) solved
+    alone and beside a busy search (:func:`mrtpp.bench.inflation.measure_inflation`); one line per solver."""
+    from mrtpp.bench.inflation import inflation_lines, measure_inflation
+    from mrtpp.perf.workloads import perf_problem
+
+    problem = perf_problem()
+    return inflation_lines(measure_inflation(problem, progress=progress))
 
 
 def save_current_baseline(path: str | Path, quick: bool = True,

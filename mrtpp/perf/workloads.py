@@ -13,6 +13,7 @@ solver on each instance. All are deterministic, so any change is a change of beh
 
 from __future__ import annotations
 
+import os
 import tempfile
 from dataclasses import dataclass
 from typing import Callable
@@ -53,6 +54,25 @@ def _free_pairs(model, pmap, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]
         candidates = np.column_stack([rng.uniform(xmin, xmax, 4 * n), rng.uniform(ymin, ymax, 4 * n)])
         points = np.vstack([points, candidates[model.points_free(candidates)]])
     return points[:n], points[n:2 * n]
+
+
+def perf_problem(spec: str = "T200R20", workers: int | None = None, pmap=None):
+    """The perf instance ``spec`` (seed :data:`PERF_SEED`, the built-in large map or ``pmap``) as a
+    :class:`~mrtpp.problem.Problem` with exact matrices built by ``workers`` processes (default: every core).
+
+    ``mrtpp perf --inflation`` solves the T200R20 one; the workloads build theirs with one worker (the same
+    matrices).
+    """
+    from mrtpp.costs import build_cost_matrices
+    from mrtpp.maps import load_map
+    from mrtpp.problem import Problem
+    from mrtpp.scenario import draw_instance
+
+    pmap = load_map("large") if pmap is None else pmap
+    instance = draw_instance(pmap, spec, PERF_SEED)
+    matrices = build_cost_matrices(pmap, instance, "exact", workers=workers or os.cpu_count() or 1, cache_dir=None)
+    return Problem.from_matrices(spec, instance.robots, instance.tasks, matrices.C_rt, matrices.C_t, matrices.C_tr,
+                                 map=pmap.name)
 
 
 def workloads() -> list[Workload]:
@@ -100,10 +120,7 @@ def workloads() -> list[Workload]:
 
     def problem_for(spec: str) -> Problem:
         if spec not in state:
-            instance = draw_instance(pmap, spec, PERF_SEED)
-            matrices = build_cost_matrices(pmap, instance, "exact", workers=1, cache_dir=None)
-            state[spec] = Problem.from_matrices(spec, instance.robots, instance.tasks, matrices.C_rt,
-                                                matrices.C_t, matrices.C_tr, map=pmap.name)
+            state[spec] = perf_problem(spec, workers=1, pmap=pmap)
         return state[spec]
 
     def solver_load(solver: str, spec: str) -> Workload:

@@ -6,8 +6,10 @@ from collections import Counter
 from pathlib import Path
 
 from mrtpp import registry
-from mrtpp.bench.config import BenchConfig, grid_rows  # grid_rows lives with the grid; the CLI imports it here
-from mrtpp.best_known import BestKnown, attribution_line
+from mrtpp.bench.config import BenchConfig, config_from_dict, grid_rows  # grid_rows is the grid's
+from mrtpp.bench.store import ResultsStore
+from mrtpp.best_known import BestKnown, attribution_line, load_best_known, merge, offer_to_registry, registry_path
+from mrtpp.errors import InputError
 from mrtpp.files import output_path
 from mrtpp.maps import load_map
 from mrtpp.report.plots import plot_groups, plot_routes, plot_tradeoff
@@ -96,3 +98,60 @@ def plot_instance_routes(config: BenchConfig, rows: list[dict], out_png: Path, s
     title = (f"{first} trial {chosen['trial']}: {chosen['solver']}, largest route "
              f"{chosen['max_distance_m'] / 1000:.2f} km ({chosen['status']})")
     return plot_routes(pmap, instance.robots, instance.tasks, chosen["routes"], planner, out_png, title)
+
+
+def read_store(results_dir: str | Path, hint: str = "") -> tuple[dict[str, dict], list[dict], dict[str, BestKnown]]:
+    """``(grids, rows, best_known)`` of ``<results_dir>/runs.sqlite``: every stored grid, run and best-known.
+
+    Raises
+    ------
+    InputError
+        There is no store (the message ends with ``hint``), or it cannot be read.
+    """
+    results_dir = Path(results_dir)
+    if not (results_dir / "runs.sqlite").exists():
+        raise InputError(f"{results_dir}: no runs.sqlite here{hint}")
+    with ResultsStore(results_dir) as store:
+        return store.grids(), store.rows(), store.best_known()
+
+
+def report_store(results_dir: str | Path, best_known_file: str | Path | None = None
+                 ) -> tuple[dict[str, dict], list[dict], dict[str, BestKnown], str]:
+    """``mrtpp report``, first step: the store read, its best-knowns offered to the registry, one line saying so.
+
+    Returns ``(grids, rows, best_known, line)``; ``best_known`` is the registry merged with the store's
+    table (:func:`mrtpp.best_known.offer_to_registry`, which writes the merge back).
+    """
+    results_dir = Path(results_dir)
+    grids, rows, stored_best = read_store(results_dir, "; run `mrtpp bench` first")
+    known = offer_to_registry(stored_best, best_known_file)
+    line = (f"{results_dir / 'runs.sqlite'}: {len(grids)} grid(s), {len(rows)} stored runs; {len(stored_best)} "
+            f"best-known solutions stored, {len(known)} in {registry_path(best_known_file)}")
+    return grids, rows, known, line
+
+
+def rebuild_grid(name: str, data: dict, rows: list[dict], results_dir: str | Path,
+                 best_known: dict[str, BestKnown]) -> str:
+    """Rebuild stored grid ``name`` (stored config ``data``) with :func:`build_report`; one line on what it wrote."""
+    config = config_from_dict(data)
+    written = build_report(name, config, rows, results_dir, best_known=best_known)
+    return (f"{name}: {len(grid_rows(config, rows))} runs; map {config.map}, {config.planner}, limit "
+            f"{config.time_limit_s:g} s, budget {config.budget_s:g} s -> " + ", ".join(str(p) for p in written))
+
+
+def attribution_lines(best_known_file: str | Path | None = None, results_dir: str | Path | None = None) -> list[str]:
+    """``mrtpp best-known show``: who found the registry's best-knowns, then one line per grid of ``results_dir``.
+
+    With ``results_dir`` the registry is merged with that store's table, as ``mrtpp report`` would use
+    it; nothing is written.
+    """
+    path = registry_path(best_known_file)
+    known = load_best_known(path)
+    grids, rows = {}, []
+    if results_dir is not None:
+        grids, rows, stored = read_store(results_dir)
+        known = merge(known, stored)
+    lines = [f"{path}: " + attribution_line(known, known, what="its")]
+    for name, data in sorted(grids.items()):
+        lines.append(f"{name}: " + best_known_attribution(grid_rows(config_from_dict(data), rows), known))
+    return lines

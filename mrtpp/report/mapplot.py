@@ -1,8 +1,8 @@
 """Drawing polygon maps: obstacles, collision polygons, task and depot areas (Fig. 2 and Fig. 4 style).
 
-:func:`write_maps_figure` (``mrtpp maps figure``) draws the project's built-in maps, and above them the
-paper's three maps (Section V-A and V-B) from the folder it is given, as ``results/maps.png``. The
-paper's maps are not shipped with mrtpp.
+:func:`write_map_png` (``mrtpp maps show``) draws one map. :func:`write_maps_figure` (``mrtpp maps
+figure``) draws the project's built-in maps, and above them the paper's three maps (Section V-A and V-B)
+from the folder it is given, as ``results/maps.png``. The paper's maps are not shipped with mrtpp.
 """
 
 from __future__ import annotations
@@ -66,6 +66,21 @@ def plot_map(pmap: PolygonMap, ax: Axes, robot_radius_m: float = 2.5) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+
+
+def write_map_png(map_spec: str, out_png: str | Path, robot_radius_m: float | None = None) -> Path:
+    """``mrtpp maps show``: one map (built-in name or file) drawn by :func:`plot_map` to ``out_png``.
+
+    ``robot_radius_m`` sizes the collision polygons; ``None`` is the built-in map's own radius (2.5 m
+    for a map file).
+    """
+    pmap = load_map(map_spec)
+    radius_m = robot_radius_m if robot_radius_m is not None else ROBOT_RADIUS_M.get(map_spec, 2.5)
+    fig, ax = plt.subplots(figsize=(9, 6))
+    plot_map(pmap, ax, robot_radius_m=radius_m)
+    fig.savefig(out_png, dpi=150, bbox_inches="tight")
+    plt.close(fig)
+    return Path(out_png)
 
 
 def _title(label: str, pmap: PolygonMap) -> str:
