@@ -63,6 +63,12 @@ def parse_spec(text: str) -> InstanceSpec:
     return InstanceSpec(n_tasks, n_robots)
 
 
+def spec_size(text: str) -> tuple[int, int]:
+    """(tasks, robots) of a ``T<tasks>R<robots>`` spec, for ordering instances by size."""
+    spec = parse_spec(text)
+    return spec.n_tasks, spec.n_robots
+
+
 def derive_seed(map_name: str, spec: str, trial: int) -> int:
     """A stable 63-bit seed from (map, spec, trial), so every machine draws the same instance."""
     digest = hashlib.sha256(f"{map_name}|{spec}|{trial}".encode()).digest()

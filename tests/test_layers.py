@@ -36,6 +36,7 @@ LAYERS: dict[str, str] = {
     "mrtpp.registry": "core",
     "mrtpp.best_known": "core",
     "mrtpp.data_files": "core",
+    "mrtpp.digests": "core",
     "mrtpp.paper_figures": "core",
     "mrtpp.files": "core",
     # solvers: the methods, the paper's and the baselines

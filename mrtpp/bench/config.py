@@ -11,8 +11,6 @@ with other settings than its scenario file a name of its own, so its tables neve
 
 from __future__ import annotations
 
-import hashlib
-import json
 import tomllib
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -21,6 +19,7 @@ from functools import lru_cache
 
 from mrtpp import registry
 from mrtpp.data_files import SCENARIO_DIR
+from mrtpp.digests import json_digest
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map, map_to_dict
 from mrtpp.scenario import derive_seed, draw_instance, parse_spec
@@ -36,7 +35,7 @@ def map_digest(spec: str) -> str:
     """Content hash of the map ``spec`` names (geometry and areas, not its name or file path)."""
     geometry = map_to_dict(load_map(spec))
     geometry.pop("name", None)
-    return hashlib.sha256(json.dumps(geometry, sort_keys=True, default=float).encode()).hexdigest()[:16]
+    return json_digest(geometry, default=float)
 
 
 @dataclass(frozen=True)
@@ -93,20 +92,18 @@ class BenchConfig:
         The map enters by its content, so two files with the same name never share rows, and the same
         geometry under another path does.
         """
-        blob = json.dumps({
+        return json_digest({
             "solver": entry.name, "settings": self.solver_settings(entry), "map": map_digest(self.map),
             "planner": self.planner, "radius": self.robot_radius_m, "limit": self.time_limit_s,
             "penalty": self.penalty_m, "max_tasks": self.max_tasks, "max_distance": self.max_distance_m,
             "discount": self.discount, "unit": self.distance_unit_m,
-        }, sort_keys=True)
-        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+        })
 
     def identity(self) -> str:
         """Digest of the grid's name and every setting that changes results (:data:`IDENTITY_FIELDS`)."""
         values = {key: getattr(self, key) for key in IDENTITY_FIELDS}
         values["map"] = map_digest(self.map)
-        blob = json.dumps({"name": self.name, **values}, sort_keys=True)
-        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+        return json_digest({"name": self.name, **values})
 
 
 _SCALARS = {"name": str, "map": str, "planner": str, "robot_radius_m": float, "trials": int,

@@ -14,6 +14,7 @@ import numpy as np
 
 from mrtpp import paper_figures, registry
 from mrtpp.bench.config import BenchConfig
+from mrtpp.scenario import spec_size
 from mrtpp.solver import declared
 
 
@@ -44,8 +45,7 @@ def estimate_seconds(config: BenchConfig, rows: list[dict],
 
 
 def _size(spec: str) -> np.ndarray:
-    tasks, robots = spec[1:].split("R")
-    return np.array([float(tasks), float(robots)])
+    return np.array(spec_size(spec), dtype=float)
 
 
 def _guess(entry, spec: str, seen: dict, budgeted: bool, config: BenchConfig) -> float:

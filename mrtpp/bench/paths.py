@@ -31,7 +31,6 @@ than A*'s (after the shared smoothing).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import tomllib
@@ -46,6 +45,7 @@ import pandas as pd
 from mrtpp import paper_figures, registry
 from mrtpp.bench.queries import timed_queries
 from mrtpp.data_files import SCENARIO_DIR
+from mrtpp.digests import json_digest
 from mrtpp.errors import InputError
 from mrtpp.files import output_path
 from mrtpp.maps import load_map, map_to_dict
@@ -197,7 +197,7 @@ def _checked(config: PathsConfig, source) -> PathsConfig:
 
 
 def _digest(payload: dict) -> str:
-    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+    return json_digest(payload)
 
 
 def _write_atomic(path: Path, text: str) -> None:

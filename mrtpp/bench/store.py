@@ -15,13 +15,13 @@ store of schema 0 (mrtpp before grid identities) is converted by ``mrtpp store u
 from __future__ import annotations
 
 import fcntl
-import hashlib
 import json
 import os
 import sqlite3
 from pathlib import Path
 
 from mrtpp.best_known import BestKnown
+from mrtpp.digests import json_digest
 from mrtpp.errors import InputError
 
 SCHEMA_VERSION = 1
@@ -261,13 +261,12 @@ class ResultsStore:
 
 def _schema0_config_hash(config, entry) -> str:
     """The row key hash of schema 0: the map by its spec string, no penalty (read by :func:`upgrade_store`)."""
-    blob = json.dumps({
+    return json_digest({
         "solver": entry.name, "settings": config.solver_settings(entry), "map": config.map,
         "planner": config.planner, "radius": config.robot_radius_m, "limit": config.time_limit_s,
         "max_tasks": config.max_tasks, "max_distance": config.max_distance_m,
         "discount": config.discount, "unit": config.distance_unit_m,
-    }, sort_keys=True)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    })
 
 
 def upgrade_store(results_dir: str | Path) -> tuple[int, int]:

@@ -20,15 +20,11 @@ import numpy as np
 import pandas as pd
 
 from mrtpp.files import output_path
+from mrtpp.scenario import spec_size
 
 COLUMNS = ["group", "instance", "solver", "trials", "time_s_mean", "time_s_std", "dist_km_mean",
            "dist_km_std", "lb_km_mean", "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "timeouts",
            "crashes", "infeasible"]
-
-
-def _spec_order(instance: str) -> tuple[int, int]:
-    tasks, robots = instance[1:].split("R")
-    return int(tasks), int(robots)
 
 
 def summarise(rows: list[dict], solver_order: list[str] | None = None,
@@ -66,7 +62,7 @@ def summarise(rows: list[dict], solver_order: list[str] | None = None,
         "infeasible": grouped["status"].apply(lambda s: int((s == "infeasible").sum())),
     }).reset_index().rename(columns={"grp": "group"})
     solvers = solver_order or list(dict.fromkeys(frame["solver"]))
-    order = group_instances or {group: sorted(set(part), key=_spec_order)
+    order = group_instances or {group: sorted(set(part), key=spec_size)
                                 for group, part in frame.groupby("grp", sort=False)["instance"]}
     table["_s"] = table["solver"].map({name: k for k, name in enumerate(solvers)})
     table["_i"] = [order[g].index(i) for g, i in zip(table["group"], table["instance"])]

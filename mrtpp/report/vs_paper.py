@@ -29,6 +29,7 @@ import pandas as pd
 from mrtpp import paper_figures
 from mrtpp.paper_figures import PAPER_DIR  # the paper's data folder, for callers of this module
 from mrtpp.files import output_path
+from mrtpp.scenario import spec_size
 
 PROPOSED = paper_figures.proposed_solver()
 """Our name of the paper's proposed method (Table I's "Proposed")."""
@@ -119,12 +120,6 @@ def load_paper_fig3(path: str | Path | None = None) -> pd.DataFrame:
 
 # ----------------------------------------------------------------------------------------------------
 # Table I
-
-
-def _spec(instance: str) -> tuple[int, int]:
-    """(tasks, robots) of an instance name such as ``T200R50``."""
-    tasks, robots = instance[1:].split("R")
-    return int(tasks), int(robots)
 
 
 def _failures(row) -> int:
@@ -324,9 +319,9 @@ def _claim_same_routes(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
 
 def _trend(ratios: dict[str, float], axis: int) -> tuple[float, str]:
     """Spearman correlation of the ratios with tasks (axis 0) or robots (axis 1), and the ratios in order."""
-    ordered = sorted(ratios, key=lambda name: _spec(name)[axis])
+    ordered = sorted(ratios, key=lambda name: spec_size(name)[axis])
     values = pd.Series([ratios[name] for name in ordered])
-    sizes = pd.Series([_spec(name)[axis] for name in ordered])
+    sizes = pd.Series([spec_size(name)[axis] for name in ordered])
     rho = float(values.corr(sizes, method="spearman")) if values.nunique() > 1 else 0.0
     return rho, ", ".join(f"{name} {ratios[name]:.2f}" for name in ordered)
 
@@ -335,7 +330,7 @@ def _claim_robot_trend(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
     statement = (f"With {FIXED_TASKS} tasks, as robots are added the proposed method approaches LRCA's solve "
                  "time while staying faster (Section V-B): the LRCA / proposed time ratio falls with the "
                  "number of robots and stays above 1.")
-    ours = {k: v for k, v in _speedups(table).items() if _spec(k)[0] == FIXED_TASKS}
+    ours = {k: v for k, v in _speedups(table).items() if spec_size(k)[0] == FIXED_TASKS}
     if len(ours) < MIN_SERIES:
         return Claim(statement, None, f"needs {MIN_SERIES} instances with {FIXED_TASKS} tasks, `lrca` and "
                                       f"`{PROPOSED}`; this run has {len(ours)}.")
@@ -349,7 +344,7 @@ def _claim_robot_trend(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
 def _claim_task_trend(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
     statement = (f"With {FIXED_ROBOTS} robots, the proposed method's advantage over LRCA grows with the number "
                  "of tasks (Section V-B): the LRCA / proposed time ratio rises with the tasks.")
-    ours = {k: v for k, v in _speedups(table).items() if _spec(k)[1] == FIXED_ROBOTS}
+    ours = {k: v for k, v in _speedups(table).items() if spec_size(k)[1] == FIXED_ROBOTS}
     if len(ours) < MIN_SERIES:
         return Claim(statement, None, f"needs {MIN_SERIES} instances with {FIXED_ROBOTS} robots, `lrca` and "
                                       f"`{PROPOSED}`; this run has {len(ours)}.")
