@@ -15,7 +15,6 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from mrtpp.bench.executors import TIMING_WORKERS, check_workers as _check_workers
 from mrtpp.errors import InputError
 from mrtpp.neural.cli import neural_astar_app
 
@@ -225,66 +224,18 @@ def plan(
         raise typer.Exit(1)
 
 
-def _executor(workers: Optional[int], scheduler: Optional[str], timing: bool = True):
-    """:func:`mrtpp.bench.executors.make_executor`, its note (more than one timed solve at a time) printed."""
-    from mrtpp.bench.executors import make_executor
+class _Ui:
+    """The :class:`mrtpp.bench.study.StudyUi` of the command line: notes on stderr, lines and tables on stdout."""
 
-    executor, cores, note = make_executor(workers, scheduler, timing)
-    if note:
-        console.print(note)
-    return executor, cores
+    note = staticmethod(console.print)
+    say = staticmethod(out.print)
+    table = staticmethod(_table)
+    progress = staticmethod(_progress)
 
 
-def _run_grid(config, defaults, results_dir: Path, workers: Optional[int], scheduler: Optional[str],
-              retry_failed: bool = False, retry_shared: bool = False, best_known_file: Optional[Path] = None) -> None:
-    """Run a grid with progress bars, store rows, rebuild its report, print the end table and summary.
-
-    Everything is validated before the store is opened, so a command that ends with exit 2 writes
-    nothing; the grid is stored under :func:`mrtpp.bench.config.grid_name` (its own tables when its
-    settings differ from the scenario file ``defaults``).
-    """
-    from mrtpp.bench.config import validate_grid
-    from mrtpp.bench.runner import claimed_grid, run_grid, termination_as_interrupt
-    from mrtpp.best_known import registry_path
-    from mrtpp.report.summary import finish_grid
-
-    validate_grid(config)
-    executor, workers = _executor(workers, scheduler)
-    with claimed_grid(config, defaults, results_dir) as (name, store):
-        if name != config.name:
-            console.print(f"grid '{name}': settings differ from the scenario's defaults, so it has tables of its own")
-        with _progress() as bar:
-            matrix_task = bar.add_task("cost matrices", total=None)
-            run_task = bar.add_task("solves", total=None, visible=False)
-
-            def on_matrix(spec, trial, done, total):
-                bar.update(matrix_task, description=f"{config.planner} matrices {spec} trial {trial}",
-                           completed=done, total=total)
-
-            def on_start(count):
-                bar.update(matrix_task, visible=False)
-                bar.update(run_task, total=count, visible=True)
-
-            def on_row(row):
-                bar.update(run_task, advance=1, description=f"{row['instance']} t{row['trial']} {row['solver']}: "
-                                                              f"{row['status']}")
-
-            try:
-                with termination_as_interrupt():
-                    run = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
-                                   redo_shared=retry_shared, store=store, on_matrix=on_matrix, on_start=on_start,
-                                   on_row=on_row)
-            except KeyboardInterrupt:
-                console.print("interrupted: every finished run is stored; run the same command again to resume")
-                raise typer.Exit(130)
-        written, summary, known = finish_grid(name, config, store, results_dir, best_known_file)
-        _table(summary.title, summary.columns, summary.rows, no_wrap=True)
-        out.print(f"runs: {run.runs} new, {run.skipped} already stored")
-        out.print(summary.totals_line())
-        out.print(f"wall time: {run.wall_time_s:.1f} s; wrote " + ", ".join(str(p) for p in written))
-        out.print(f"best-known solutions: {len(known)} in {registry_path(best_known_file)}")
-        if summary.crashes:
-            raise typer.Exit(1)
+def _exit(code: int) -> None:
+    if code:
+        raise typer.Exit(code)
 
 
 @app.command()
@@ -318,7 +269,10 @@ def bench(
                                         time_limit_s=time_limit_s, budget_s=budget_s)
     if note:
         console.print(note)
-    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed, retry_shared, best_known_file)
+    from mrtpp.studies.grid import run_grid_study
+
+    _exit(run_grid_study(config, defaults, results_dir, _Ui(), workers, scheduler, retry_failed, retry_shared,
+                         best_known_file))
 
 
 @app.command()
@@ -342,116 +296,18 @@ def reproduce(
     best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP + " Grids "
                                                    "only: anytime, scaling and paths keep their own references."),
 ) -> None:
-    """Reproduce a whole experiment (resumable: finished runs are never redone)."""
-    if what == "anytime":
-        _reproduce_anytime(workers, results_dir)
-        return
-    if what == "scaling":
-        _reproduce_scaling(time_limit_s, budget_s, workers, scheduler, results_dir)
-        return
-    if what == "paths":
-        _reproduce_paths(tests, maps or [], results_dir)
-        return
-    from mrtpp.bench.config import load_config, validate_grid, with_overrides
-    from mrtpp.bench.estimate import estimate_seconds
-    from mrtpp.bench.store import FAILED_STATUSES, ResultsStore
+    """Reproduce a whole experiment (resumable: finished runs are never redone).
 
-    defaults = load_config(what)
-    config, note = with_overrides(defaults, trials=trials, time_limit_s=time_limit_s, budget_s=budget_s)
-    if note:
-        console.print(note)
-    validate_grid(config)
-    _check_workers(workers)
-    rows = []
-    if (results_dir / "runs.sqlite").exists():
-        with ResultsStore(results_dir) as store:
-            rows = store.rows()
-    likely_s, worst_s, pending = estimate_seconds(config, rows, lambda row: (
-        retry_failed and row["status"] in FAILED_STATUSES) or (retry_shared and (row["concurrent_solves"] or 1) > 1))
-    where = "the cluster's workers" if scheduler else f"{workers or TIMING_WORKERS} local worker(s)"
-    parallel = 1 if scheduler else (workers or TIMING_WORKERS)
-    console.print(f"{config.name}: {pending} runs to do; estimated {likely_s / parallel / 3600:.1f} h of solving "
-                  f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
-                  f" on {where}, plus cost-matrix building")
-    _run_grid(config, defaults, results_dir, workers, scheduler, retry_failed, retry_shared, best_known_file)
+    The scenario file's ``kind`` (grid, scaling, anytime, paths) names the study that runs it."""
+    from mrtpp.bench.study import ReproduceOptions, load_study
 
-
-def _reproduce_anytime(workers: Optional[int], results_dir: Path) -> None:
-    """Quality against time of the anytime baselines, resumable through results/anytime.jsonl."""
-    from mrtpp.bench.anytime import load_anytime, run_anytime, solve_records
-    from mrtpp.bench.scaling import Records
-    from mrtpp.report.anytime import write_anytime
-
-    _check_workers(workers)
-    config = load_anytime("anytime")
-    records = Records(results_dir / "anytime.jsonl")
-    command = "mrtpp reproduce " + " ".join(sys.argv[sys.argv.index("reproduce") + 1:]) if "reproduce" in sys.argv \
-        else "mrtpp reproduce anytime"
-
-    def note(text: str) -> None:
-        console.print(f"[{time.strftime('%H:%M:%S')}] {text}")
-
-    run_anytime(config, records, workers=workers or 1, cache_dir=results_dir / "cache", note=note)
-    provenance = records.find(kind="provenance", study="anytime") or {}
-    written = write_anytime(results_dir, solve_records(records, config), provenance, command)
-    out.print("wrote " + ", ".join(str(path) for path in written))
-
-
-def _reproduce_scaling(time_limit_s: Optional[float], budget_s: Optional[float], workers: Optional[int],
-                       scheduler: Optional[str], results_dir: Path) -> None:
-    """The scaling study and the OVS-vs-exact comparison, resumable through results/scaling.jsonl."""
-    from mrtpp.bench.scaling import Records, compare_on_table1, run_scaling, scaling_config, solve_records
-    from mrtpp.report.scaling import write_scaling
-
-    _check_workers(workers)
-    config = scaling_config(time_limit_s, budget_s)
-    workers = workers or 1
-    records = Records(results_dir / "scaling.jsonl")
-    cache_dir = results_dir / "cache"
-    command = "mrtpp reproduce " + " ".join(sys.argv[sys.argv.index("reproduce") + 1:]) if "reproduce" in sys.argv \
-        else "mrtpp reproduce scaling"
-    console.print(f"scaling: {', '.join(g for group in config.groups for g in group.instances)}; solvers "
-                  f"{', '.join(e.label for e in config.solvers)}; {config.time_limit_s:g} s limit, "
-                  f"{config.budget_s:g} s budget; matrices on {workers} worker(s)")
-
-    def note(text: str) -> None:
-        console.print(f"[{time.strftime('%H:%M:%S')}] {text}")
-
-    compare_on_table1(records, time_limit_s=config.time_limit_s, workers=workers, cache_dir=cache_dir, note=note)
-    run_scaling(config, records, workers=workers, cache_dir=cache_dir, scheduler=scheduler, note=note)
-    provenance = records.find(kind="provenance", study="scaling") or {}
-    written = write_scaling(results_dir, records.items, solve_records(records, "scaling", config),
-                            solve_records(records, "table1"), provenance, command)
-    out.print("wrote " + ", ".join(str(path) for path in written))
-
-
-def _reproduce_paths(tests: Optional[int], maps: list[str], results_dir: Path) -> None:
-    """Fig. 3: every path planner on the same seeded pairs of each map; exit 1 if a path collided."""
-    from mrtpp.bench.paths import load_paths_config, paths_markdown, run_paths_experiment
-    from mrtpp.report.paths import write_paths_report
-
-    overrides = {}
-    for item in maps:
-        env, sep, spec = item.partition("=")
-        if not sep or not env or not spec:
-            raise InputError(f"--map '{item}': expected ENV=MAP, e.g. large=path/to/map.json")
-        overrides[env] = spec
-    config = load_paths_config("paths", map_overrides=overrides)
-    with _progress() as bar:
-        tasks = {}
-
-        def progress(label, done, total):
-            if label not in tasks:
-                tasks[label] = bar.add_task(label, total=total)
-            bar.update(tasks[label], completed=done, total=total)
-
-        table = run_paths_experiment(config, results_dir, tests=tests, progress=progress)
-    write_paths_report(table, results_dir, config)
-    out.print(paths_markdown(table))
-    out.print(f"wrote {results_dir / 'paths.csv'}, {results_dir / 'paths.md'}, {results_dir / 'paths.png'}")
-    if int(table["collisions"].sum()) > 0:
-        console.print("some returned paths collide (see the collisions column)")
-        raise typer.Exit(1)
+    command = "mrtpp reproduce " + " ".join(sys.argv[sys.argv.index("reproduce") + 1:]) \
+        if "reproduce" in sys.argv else None
+    options = ReproduceOptions(results_dir=results_dir, trials=trials, time_limit_s=time_limit_s, budget_s=budget_s,
+                               workers=workers, scheduler=scheduler, tests=tests, maps=tuple(maps or ()),
+                               retry_failed=retry_failed, retry_shared=retry_shared, best_known_file=best_known_file,
+                               command=command)
+    _exit(load_study(what).reproduce(options, _Ui()))
 
 
 @app.command()
@@ -516,7 +372,9 @@ def best_known_improve(
 
     config = improvement_grid(spec, trials=trials, budget_s=budget_s, seeds=seeds, map_spec=map_spec, planner=planner,
                               solvers=tuple(_csv_list(solvers)) if solvers else None)
-    executor, workers = _executor(workers, None, timing=False)
+    from mrtpp.studies.grid import executor_for
+
+    executor, workers = executor_for(_Ui(), workers, None, timing=False)
     with CoordinatorLock(results_dir), ResultsStore(results_dir) as store:
         before = registry_with(store.best_known(), best_known_file)
         with _progress() as bar:

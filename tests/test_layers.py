@@ -49,9 +49,11 @@ LAYERS: dict[str, str] = {
     "baselines.tasks.*": "solvers",
     # experiments: the benchmark harness and the studies
     "mrtpp.bench.*": "experiments",
+    "mrtpp.bench.study": "experiments",  # the study protocol and the registry of kinds (classes named by string)
     # tools: what reads the experiments' results or times them
     "mrtpp.report.*": "tools",
     "mrtpp.perf.*": "tools",
+    "mrtpp.studies.*": "tools",  # each study kind: runs its experiment (bench) and writes its report (report)
     # the command line
     "mrtpp.cli": "cli",
     "mrtpp.__main__": "cli",
@@ -69,6 +71,7 @@ FORBIDDEN: dict[tuple[str, str], str] = {
     ("mrtpp.auction", "baselines.*"): "the proposed method does not depend on its baselines",
     ("mrtpp.report.*", "mrtpp.perf.*"): "the two tools are independent",
     ("mrtpp.perf.*", "mrtpp.report.*"): "the two tools are independent",
+    ("mrtpp.report.*", "mrtpp.studies.*"): "reports read stored results; the studies call them, not the reverse",
 }
 """``(importer, imported): reason``: imports between packages of one layer that are not allowed."""
 

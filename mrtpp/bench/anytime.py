@@ -27,6 +27,7 @@ from mrtpp.bench.isolation import SolveOutcome
 from mrtpp.bench.runner import Job, make_row, pending_jobs
 from mrtpp.provenance import machine, versions
 from mrtpp.bench.scaling import Records
+from mrtpp.bench.study import check_kind
 from mrtpp.errors import InputError
 from mrtpp.scenario import parse_spec
 from mrtpp.solver import declared
@@ -62,7 +63,8 @@ _KEYS = {"grid", "instances", "budgets_s", "seeds", "anytime", "beside"}
 def load_anytime(path: str | Path) -> AnytimeConfig:
     """Read an anytime scenario; a bare name such as ``anytime`` means ``mrtpp/scenarios/anytime.toml``."""
     path, data = read_scenario(path)
-    unknown = sorted(set(data) - _KEYS)
+    check_kind(path, data, "anytime")
+    unknown = sorted(set(data) - _KEYS - {"kind"})
     if unknown:
         raise InputError(f"{path}: unknown key '{unknown[0]}'")
     missing = sorted(_KEYS - {"beside"} - set(data))

@@ -11,14 +11,15 @@ with other settings than its scenario file a name of its own, so its tables neve
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import NamedTuple
 
 from functools import lru_cache
 
 from mrtpp import registry
-from mrtpp.data_files import SCENARIO_DIR
+from mrtpp.bench.study import check_kind, read_scenario
+from mrtpp.data_files import SCENARIO_DIR  # noqa: F401 (where a bare scenario name is looked up)
 from mrtpp.digests import json_digest
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map, map_to_dict
@@ -55,6 +56,37 @@ class Group:
     instances: tuple[str, ...]
 
 
+class RunKey(NamedTuple):
+    """What one run of a grid is stored under: the store's key (``runs`` primary key, :data:`store.KEY`)."""
+
+    instance: str
+    trial: int
+    solver: str  # the entry's label
+    config_hash: str
+
+    @classmethod
+    def of(cls, row) -> "RunKey":
+        """The key of a stored row."""
+        return cls(row["instance"], row["trial"], row["solver"], row["config_hash"])
+
+
+@dataclass(frozen=True)
+class GridCell:
+    """One cell of a grid: a group's instance, a trial and a solver column, and the key its run is stored under."""
+
+    group: str
+    entry: SolverEntry
+    key: RunKey
+
+    @property
+    def instance(self) -> str:
+        return self.key.instance
+
+    @property
+    def trial(self) -> int:
+        return self.key.trial
+
+
 @dataclass(frozen=True)
 class BenchConfig:
     """Everything that defines a benchmark grid."""
@@ -78,6 +110,17 @@ class BenchConfig:
     def group_instances(self) -> dict[str, list[str]]:
         """Each group's name and its instances, in the order the grid lists them (the tables' row order)."""
         return {group.name: list(group.instances) for group in self.groups}
+
+    def cells(self) -> list[GridCell]:
+        """Every cell of the grid, the one enumeration: group by group, instance, trial, then solver.
+
+        An instance listed in several groups (Table I's T200R50) is the same draw, so the same keys,
+        in each: its cells appear once per group.
+        """
+        hashes = [(entry, self.config_hash(entry)) for entry in self.solvers]
+        return [GridCell(group.name, entry, RunKey(spec, trial, entry.label, config_hash))
+                for group in self.groups for spec in group.instances for trial in range(self.trials)
+                for entry, config_hash in hashes]
 
     def solver_settings(self, entry: SolverEntry) -> dict:
         """Constructor settings of ``entry``, plus the search budget for solvers that take one."""
@@ -111,22 +154,11 @@ _SCALARS = {"name": str, "map": str, "planner": str, "robot_radius_m": float, "t
             "max_tasks": int, "max_distance_m": float, "discount": float, "distance_unit_m": float}
 
 
-def read_scenario(path: str | Path) -> tuple[Path, dict]:
-    """The path and parsed TOML of a scenario file; a bare name such as ``table1`` means
-    ``mrtpp/scenarios/table1.toml``. An unreadable or malformed file is an :class:`InputError`."""
-    path = Path(path)
-    if not path.suffix and not path.exists():
-        path = SCENARIO_DIR / f"{path}.toml"
-    try:
-        return path, tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise InputError(f"{path}: cannot read scenario ({err})") from None
-
-
 def load_config(path: str | Path) -> BenchConfig:
     """Read a benchmark grid's scenario file (see :func:`read_scenario`)."""
     path, data = read_scenario(path)
-    unknown = sorted(set(data) - set(_SCALARS) - {"groups", "solvers"})
+    check_kind(path, data, "grid", "scaling")  # a scaling study's file is a grid's
+    unknown = sorted(set(data) - set(_SCALARS) - {"kind", "groups", "solvers"})
     if unknown:
         raise InputError(f"{path}: unknown key '{unknown[0]}'")
     values = {}
@@ -283,15 +315,12 @@ def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
     An instance listed in several groups (Table I's T200R50) is the same draw in each: its rows appear
     once per group, with that group's name.
     """
-    wanted: dict[tuple, list[str]] = {}
-    for group in config.groups:
-        for spec in group.instances:
-            for trial in range(config.trials):
-                for entry in config.solvers:
-                    wanted.setdefault((spec, trial, entry.label, config.config_hash(entry)), []).append(group.name)
+    wanted: dict[RunKey, list[str]] = {}
+    for cell in config.cells():
+        wanted.setdefault(cell.key, []).append(cell.group)
     picked = []
     for row in rows:
-        for group in wanted.get((row["instance"], row["trial"], row["solver"], row["config_hash"]), []):
+        for group in wanted.get(RunKey.of(row), []):
             picked.append({**row, "grp": group})
     return picked
 

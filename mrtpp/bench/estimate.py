@@ -13,7 +13,7 @@ from typing import Callable
 import numpy as np
 
 from mrtpp import paper_figures, registry
-from mrtpp.bench.config import BenchConfig
+from mrtpp.bench.config import BenchConfig, RunKey
 from mrtpp.scenario import spec_size
 from mrtpp.solver import declared
 
@@ -24,23 +24,22 @@ def estimate_seconds(config: BenchConfig, rows: list[dict],
 
     A stored row for which ``redo`` holds (``--retry-failed``, ``--retry-shared``) is to do again.
     """
-    stored = {(r["instance"], r["trial"], r["solver"], r["config_hash"]) for r in rows if not redo(r)}
+    stored = {RunKey.of(r) for r in rows if not redo(r)}
     seen: dict[tuple[str, str], list[float]] = {}
     for r in rows:
         if r["solve_time_s"] is not None:
             seen.setdefault((r["instance"], r["solver"]), []).append(r["solve_time_s"])
     likely = worst = 0.0
     pending = 0
-    for entry in config.solvers:
-        config_hash = config.config_hash(entry)
-        budgeted = declared(registry.task_solver(entry.name), "anytime")
-        for spec in dict.fromkeys(spec for group in config.groups for spec in group.instances):  # each once
-            for trial in range(config.trials):
-                if (spec, trial, entry.label, config_hash) in stored:
-                    continue
-                pending += 1
-                worst += config.time_limit_s
-                likely += min(config.time_limit_s, _guess(entry, spec, seen, budgeted, config))
+    budgeted = {entry.label: declared(registry.task_solver(entry.name), "anytime") for entry in config.solvers}
+    cells = config.cells()
+    for cell in (cell for entry in config.solvers for cell in cells if cell.entry is entry):  # solver by solver
+        if cell.key in stored:
+            continue
+        stored.add(cell.key)  # an instance listed in two groups is run once
+        pending += 1
+        worst += config.time_limit_s
+        likely += min(config.time_limit_s, _guess(cell.entry, cell.instance, seen, budgeted[cell.entry.label], config))
     return likely, worst, pending
 
 

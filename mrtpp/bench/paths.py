@@ -44,6 +44,7 @@ import pandas as pd
 
 from mrtpp import paper_figures, registry
 from mrtpp.bench.queries import timed_queries
+from mrtpp.bench.study import check_kind
 from mrtpp.data_files import SCENARIO_DIR
 from mrtpp.digests import json_digest
 from mrtpp.errors import InputError
@@ -122,7 +123,8 @@ def load_paths_config(path: str | os.PathLike = "paths",
     except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise InputError(f"{path}: cannot read scenario ({err})") from None
     scalars = {"name": str, "tests": int, "seed": int, "time_limit_ms": float, "penalty_m": float}
-    unknown = sorted(set(data) - set(scalars) - {"planners", "maps"})
+    check_kind(path, data, "paths")
+    unknown = sorted(set(data) - set(scalars) - {"kind", "planners", "maps"})
     if unknown:
         raise InputError(f"{path}: unknown key '{unknown[0]}'")
     values = {}

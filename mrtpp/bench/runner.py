@@ -20,7 +20,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
 
-from mrtpp.bench.config import BenchConfig, SolverEntry, config_to_dict, grid_name
+from mrtpp.bench.config import BenchConfig, GridCell, RunKey, SolverEntry, config_to_dict, grid_name
 from mrtpp.bench.isolation import SolveOutcome
 from mrtpp.bench.store import CoordinatorLock, ResultsStore
 from mrtpp.best_known import BestKnown, problem_digest
@@ -50,8 +50,8 @@ class Job:
     instance_label: str
 
     @property
-    def key(self) -> tuple:
-        return (self.instance, self.trial, self.entry.label, self.config_hash)
+    def key(self) -> RunKey:
+        return RunKey(self.instance, self.trial, self.entry.label, self.config_hash)
 
 
 def solver_label(entry: SolverEntry, settings: dict) -> str:
@@ -74,33 +74,32 @@ def pending_jobs(
     ``scheduler`` address the matrices are built on its workers.
     """
     pmap = load_map(config.map)
-    hashes = {entry.label: config.config_hash(entry) for entry in config.solvers}
     settings = {entry.label: config.solver_settings(entry) for entry in config.solvers}
+    draws: dict[tuple[str, str, int], list[GridCell]] = {}
+    for cell in config.cells():
+        draws.setdefault((cell.group, cell.instance, cell.trial), []).append(cell)
     jobs = []
     done = set(done)  # grows as jobs are queued: an instance listed in two groups is solved once
-    for group in config.groups:
-        for spec in group.instances:
-            for trial in range(config.trials):
-                missing = [e for e in config.solvers if (spec, trial, e.label, hashes[e.label]) not in done]
-                if not missing:
-                    continue
-                done.update((spec, trial, e.label, hashes[e.label]) for e in missing)
-                seed = derive_seed(pmap.name, spec, trial)
-                instance = draw_instance(pmap, spec, seed, robot_radius_m=config.robot_radius_m)
-                progress = (lambda d, t, s=spec, k=trial: on_matrix(s, k, d, t)) if on_matrix else None
-                matrices = build_cost_matrices(pmap, instance, config.planner, robot_radius_m=config.robot_radius_m,
-                                               workers=workers, cache_dir=cache_dir, progress=progress,
-                                               scheduler=scheduler)
-                problem = Problem.from_matrices(
-                    f"{spec}-t{trial}", instance.robots, instance.tasks, matrices.C_rt, matrices.C_t, matrices.C_tr,
-                    max_tasks=config.max_tasks, max_distance=config.max_distance_m, discount=config.discount,
-                    distance_unit=config.distance_unit_m, map=pmap.name)
-                bound = lower_bound_m(problem)
-                digest = problem_digest(problem)
-                label = f"{pmap.name}:{config.planner}:{problem.name}"
-                for entry in missing:
-                    jobs.append(Job(group.name, spec, trial, seed, entry, settings[entry.label],
-                                    hashes[entry.label], problem, matrices.build_time_s, bound, digest, label))
+    for (group, spec, trial), cells in draws.items():
+        missing = list({cell.key: cell for cell in cells if cell.key not in done}.values())
+        if not missing:
+            continue
+        done.update(cell.key for cell in missing)
+        seed = derive_seed(pmap.name, spec, trial)
+        instance = draw_instance(pmap, spec, seed, robot_radius_m=config.robot_radius_m)
+        progress = (lambda d, t, s=spec, k=trial: on_matrix(s, k, d, t)) if on_matrix else None
+        matrices = build_cost_matrices(pmap, instance, config.planner, robot_radius_m=config.robot_radius_m,
+                                       workers=workers, cache_dir=cache_dir, progress=progress, scheduler=scheduler)
+        problem = Problem.from_matrices(
+            f"{spec}-t{trial}", instance.robots, instance.tasks, matrices.C_rt, matrices.C_t, matrices.C_tr,
+            max_tasks=config.max_tasks, max_distance=config.max_distance_m, discount=config.discount,
+            distance_unit=config.distance_unit_m, map=pmap.name)
+        bound = lower_bound_m(problem)
+        digest = problem_digest(problem)
+        label = f"{pmap.name}:{config.planner}:{problem.name}"
+        for cell in missing:
+            jobs.append(Job(group, spec, trial, seed, cell.entry, settings[cell.entry.label], cell.key.config_hash,
+                            problem, matrices.build_time_s, bound, digest, label))
     return jobs
 
 
@@ -193,7 +192,7 @@ def run_grid(
     begin = time.perf_counter()
     results_dir = Path(results_dir)
     done = store.done_keys(redo_failed=redo_failed, redo_shared=redo_shared)
-    total = len({spec for g in config.groups for spec in g.instances}) * config.trials * len(config.solvers)
+    total = len({cell.key for cell in config.cells()})
     jobs = pending_jobs(config, done, cache_dir=results_dir / "cache", workers=workers, on_matrix=on_matrix,
                         scheduler=getattr(executor, "scheduler", None))
     if on_start:

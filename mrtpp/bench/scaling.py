@@ -54,9 +54,10 @@ OPTIONAL_SOLVERS = ("auction-ls",)
 Note = Callable[[str], None]
 
 
-def scaling_config(time_limit_s: float | None = None, budget_s: float | None = None) -> BenchConfig:
-    """``mrtpp/scenarios/scaling.toml`` with the registered :data:`OPTIONAL_SOLVERS` and any override."""
-    config = load_config("scaling")
+def scaling_config(time_limit_s: float | None = None, budget_s: float | None = None,
+                   path: str | Path = "scaling") -> BenchConfig:
+    """``mrtpp/scenarios/scaling.toml`` (or ``path``) with the registered :data:`OPTIONAL_SOLVERS` and any override."""
+    config = load_config(path)
     extra = tuple(SolverEntry(name, name) for name in OPTIONAL_SOLVERS
                   if name in registry.TASK_SOLVERS and name not in {e.name for e in config.solvers})
     config, _ = with_overrides(replace(config, solvers=config.solvers + extra), time_limit_s=time_limit_s,

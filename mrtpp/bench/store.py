@@ -20,6 +20,7 @@ import os
 import sqlite3
 from pathlib import Path
 
+from mrtpp.bench.config import RunKey
 from mrtpp.best_known import BestKnown
 from mrtpp.digests import json_digest
 from mrtpp.errors import InputError
@@ -203,7 +204,7 @@ class ResultsStore:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def done_keys(self, *, redo_failed: bool = False, redo_shared: bool = False) -> set[tuple]:
+    def done_keys(self, *, redo_failed: bool = False, redo_shared: bool = False) -> set[RunKey]:
         """Keys of every stored run; with ``redo_failed``, without the timeouts and crashes; with
         ``redo_shared``, without the runs that ran beside another solve (``concurrent_solves`` above 1)."""
         query, where, values = f"SELECT {', '.join(KEY)} FROM runs", [], []
@@ -214,7 +215,7 @@ class ResultsStore:
             where.append("COALESCE(concurrent_solves, 1) <= 1")
         if where:
             query += " WHERE " + " AND ".join(where)
-        return set(self._db.execute(query, values))
+        return {RunKey(*key) for key in self._db.execute(query, values)}
 
     def add(self, row: dict) -> None:
         """Insert one finished run (replacing a stored run of the same key) and commit at once."""

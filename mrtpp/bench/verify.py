@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Callable
 
 from mrtpp import registry
-from mrtpp.bench.config import BenchConfig, config_from_dict, grid_rows
+from mrtpp.bench.config import BenchConfig, RunKey, config_from_dict, grid_rows
 from mrtpp.bench.executors import LocalExecutor
 from mrtpp.bench.runner import pending_jobs
 from mrtpp.solver import declared
@@ -51,8 +51,8 @@ def verify(config: BenchConfig, rows: list[dict], *, sample: int, cache_dir: Pat
            on_check: Callable[[Check], None] | None = None) -> list[Check]:
     """Rerun up to ``sample`` of :func:`deterministic_rows` one at a time; return every comparison."""
     chosen = deterministic_rows(config, rows)[:sample]
-    keys = {(r["instance"], r["trial"], r["solver"], r["config_hash"]) for r in grid_rows(config, rows)}
-    stored = {(r["instance"], r["trial"], r["solver"], r["config_hash"]): r for r in chosen}
+    keys = {RunKey.of(r) for r in grid_rows(config, rows)}
+    stored = {RunKey.of(r): r for r in chosen}
     jobs = pending_jobs(config, keys - set(stored), cache_dir=cache_dir, workers=workers)
     checks = []
 

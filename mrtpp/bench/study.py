@@ -1,0 +1,132 @@
+"""Studies: every experiment is a study of one kind, declared in a scenario file.
+
+A scenario file (``mrtpp/scenarios/*.toml`` or a file of your own) names its ``kind``: ``grid`` (the
+default when the key is absent: Table I, smoke, a file of your own), ``scaling``, ``anytime`` or
+``paths``. :data:`STUDY_KINDS` maps each kind to the class that runs it, by string (``module:Class``)
+and imported only when used, as :mod:`mrtpp.registry` does for methods; a new kind is one module and
+one line here (or ``MRTPP_STUDIES="kind=module:Class"``).
+
+A study class satisfies :class:`Study`: it is built from the scenario's path and parsed TOML, it lists
+its cells (:meth:`Study.cells`, the one enumeration of what the study runs, each a typed key) and it
+reproduces itself (:meth:`Study.reproduce`) with the command line's :class:`ReproduceOptions`, talking
+to the user only through a :class:`StudyUi`, and returns the exit code.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, ContextManager, Iterable, Protocol
+
+from mrtpp.data_files import SCENARIO_DIR
+from mrtpp.errors import InputError, shown
+
+STUDY_KINDS: dict[str, str] = {
+    "grid": "mrtpp.studies.grid:GridStudy",
+    "scaling": "mrtpp.studies.scaling:ScalingStudy",
+    "anytime": "mrtpp.studies.anytime:AnytimeStudy",
+    "paths": "mrtpp.studies.paths:PathsStudy",
+}
+"""Each study kind and the class that runs it (``module:Class``), resolved lazily."""
+DEFAULT_KIND = "grid"
+PLUGIN_ENV = "MRTPP_STUDIES"
+
+
+@dataclass(frozen=True)
+class ReproduceOptions:
+    """The options of ``mrtpp reproduce``; each study reads those it takes (``None``: the scenario's)."""
+
+    results_dir: Path = Path("results")
+    trials: int | None = None
+    time_limit_s: float | None = None
+    budget_s: float | None = None
+    workers: int | None = None
+    scheduler: str | None = None
+    tests: int | None = None
+    maps: tuple[str, ...] = ()
+    retry_failed: bool = False
+    retry_shared: bool = False
+    best_known_file: Path | None = None
+    command: str | None = None
+    """The command line that ran the study, recorded in its report (``None``: ``mrtpp reproduce NAME``)."""
+
+
+class StudyUi(Protocol):
+    """What a study may show: notes on stderr, lines and tables on stdout, and progress bars."""
+
+    def note(self, text: str) -> None: ...
+
+    def say(self, text: str) -> None: ...
+
+    def table(self, title: str, columns: Iterable[str], rows: Iterable[Iterable[str]], no_wrap: bool = False) -> None: ...
+
+    def progress(self) -> ContextManager[Any]: ...
+
+
+class Study(Protocol):
+    """One experiment: built from its scenario file, its cells enumerated once, reproduced on request."""
+
+    kind: str
+
+    def __init__(self, path: Path, data: dict) -> None: ...
+
+    def cells(self) -> Iterable[Any]:
+        """Every cell the study runs, in order, as typed keys (what one record is stored under)."""
+        ...
+
+    def reproduce(self, options: ReproduceOptions, ui: StudyUi) -> int:
+        """Run every cell that is not stored yet, rebuild the report; the command's exit code."""
+        ...
+
+
+def read_scenario(path: str | Path) -> tuple[Path, dict]:
+    """The path and parsed TOML of a scenario file; a bare name such as ``table1`` means
+    ``mrtpp/scenarios/table1.toml``. An unreadable or malformed file is an :class:`InputError`."""
+    path = Path(path)
+    if not path.suffix and not path.exists():
+        path = SCENARIO_DIR / f"{path}.toml"
+    try:
+        return path, tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise InputError(f"{path}: cannot read scenario ({err})") from None
+
+
+def study_kinds() -> dict[str, str]:
+    """:data:`STUDY_KINDS` plus the plug-ins of ``$MRTPP_STUDIES`` (``kind=module:Class,...``)."""
+    kinds = dict(STUDY_KINDS)
+    for item in os.environ.get(PLUGIN_ENV, "").split(","):
+        kind, sep, target = item.strip().partition("=")
+        if sep and kind and target:
+            kinds[kind.strip()] = target.strip()
+    return kinds
+
+
+def scenario_kind(path: Path, data: dict) -> str:
+    """The ``kind`` a scenario declares (``grid`` when it declares none); an unknown kind is an InputError."""
+    kind = data.get("kind", DEFAULT_KIND)
+    kinds = study_kinds()
+    if not isinstance(kind, str) or kind not in kinds:
+        raise InputError(f"{path}: unknown study kind {shown(kind)} (known: {', '.join(sorted(kinds))})")
+    return kind
+
+
+def check_kind(path: Path, data: dict, *expected: str) -> None:
+    """An InputError unless the scenario's ``kind`` (when it has one) is one of ``expected``; loaders call it."""
+    kind = data.get("kind", expected[0])
+    if kind not in expected:
+        raise InputError(f"{path}: a scenario of kind {shown(kind)}, not a {' or '.join(expected)} study")
+
+
+def study_class(kind: str) -> Callable[[Path, dict], Study]:
+    """The class that runs studies of ``kind`` (imported now)."""
+    module, _, name = study_kinds()[kind].partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def load_study(what: str | Path) -> Study:
+    """The study a scenario file declares; a bare name such as ``table1`` is ``mrtpp/scenarios/table1.toml``."""
+    path, data = read_scenario(what)
+    return study_class(scenario_kind(path, data))(path, data)

@@ -1,0 +1,114 @@
+"""The ``grid`` study: a benchmark grid (Table I, smoke, ``mrtpp bench``, a scenario file of your own).
+
+Its cells are every (instance, trial, solver) of the grid; a run is stored in ``runs.sqlite`` and the
+grid's report is rebuilt from the store (``bench/runner.py``, ``report/build.py``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mrtpp.bench.config import BenchConfig, load_config, validate_grid, with_overrides
+from mrtpp.bench.executors import TIMING_WORKERS, check_workers, make_executor
+from mrtpp.bench.study import ReproduceOptions, StudyUi
+
+
+def executor_for(ui: StudyUi, workers: int | None, scheduler: str | None, timing: bool = True):
+    """:func:`mrtpp.bench.executors.make_executor`, its note (more than one timed solve at a time) shown."""
+    executor, cores, note = make_executor(workers, scheduler, timing)
+    if note:
+        ui.note(note)
+    return executor, cores
+
+
+def run_grid_study(config: BenchConfig, defaults: BenchConfig, results_dir: Path, ui: StudyUi,
+                   workers: int | None, scheduler: str | None, retry_failed: bool = False,
+                   retry_shared: bool = False, best_known_file: Path | None = None) -> int:
+    """Run a grid with progress bars, store rows, rebuild its report, show the end table and summary.
+
+    Everything is validated before the store is opened, so a command that ends with exit 2 writes
+    nothing; the grid is stored under :func:`mrtpp.bench.config.grid_name` (its own tables when its
+    settings differ from the scenario file ``defaults``). Returns the exit code: 130 when interrupted,
+    1 when a solve crashed, else 0.
+    """
+    from mrtpp.bench.runner import claimed_grid, run_grid, termination_as_interrupt
+    from mrtpp.best_known import registry_path
+    from mrtpp.report.summary import finish_grid
+
+    validate_grid(config)
+    executor, workers = executor_for(ui, workers, scheduler)
+    with claimed_grid(config, defaults, results_dir) as (name, store):
+        if name != config.name:
+            ui.note(f"grid '{name}': settings differ from the scenario's defaults, so it has tables of its own")
+        with ui.progress() as bar:
+            matrix_task = bar.add_task("cost matrices", total=None)
+            run_task = bar.add_task("solves", total=None, visible=False)
+
+            def on_matrix(spec, trial, done, total):
+                bar.update(matrix_task, description=f"{config.planner} matrices {spec} trial {trial}",
+                           completed=done, total=total)
+
+            def on_start(count):
+                bar.update(matrix_task, visible=False)
+                bar.update(run_task, total=count, visible=True)
+
+            def on_row(row):
+                bar.update(run_task, advance=1, description=f"{row['instance']} t{row['trial']} {row['solver']}: "
+                                                              f"{row['status']}")
+
+            try:
+                with termination_as_interrupt():
+                    run = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
+                                   redo_shared=retry_shared, store=store, on_matrix=on_matrix, on_start=on_start,
+                                   on_row=on_row)
+            except KeyboardInterrupt:
+                ui.note("interrupted: every finished run is stored; run the same command again to resume")
+                return 130
+        written, summary, known = finish_grid(name, config, store, results_dir, best_known_file)
+        ui.table(summary.title, summary.columns, summary.rows, no_wrap=True)
+        ui.say(f"runs: {run.runs} new, {run.skipped} already stored")
+        ui.say(summary.totals_line())
+        ui.say(f"wall time: {run.wall_time_s:.1f} s; wrote " + ", ".join(str(p) for p in written))
+        ui.say(f"best-known solutions: {len(known)} in {registry_path(best_known_file)}")
+        return 1 if summary.crashes else 0
+
+
+class GridStudy:
+    """A benchmark grid read from its scenario file."""
+
+    kind = "grid"
+
+    def __init__(self, path: Path, data: dict) -> None:
+        self.path = path
+        self.defaults = load_config(path)
+
+    def cells(self):
+        """Every (group, instance, trial, solver) cell of the grid as the scenario declares it."""
+        return self.defaults.cells()
+
+    def reproduce(self, options: ReproduceOptions, ui: StudyUi) -> int:
+        from mrtpp.bench.estimate import estimate_seconds
+        from mrtpp.bench.store import FAILED_STATUSES, ResultsStore
+
+        config, note = with_overrides(self.defaults, trials=options.trials, time_limit_s=options.time_limit_s,
+                                      budget_s=options.budget_s)
+        if note:
+            ui.note(note)
+        validate_grid(config)
+        check_workers(options.workers)
+        rows = []
+        results_dir = options.results_dir
+        if (results_dir / "runs.sqlite").exists():
+            with ResultsStore(results_dir) as store:
+                rows = store.rows()
+        likely_s, worst_s, pending = estimate_seconds(config, rows, lambda row: (
+            options.retry_failed and row["status"] in FAILED_STATUSES) or (
+            options.retry_shared and (row["concurrent_solves"] or 1) > 1))
+        workers = options.workers
+        where = "the cluster's workers" if options.scheduler else f"{workers or TIMING_WORKERS} local worker(s)"
+        parallel = 1 if options.scheduler else (workers or TIMING_WORKERS)
+        ui.note(f"{config.name}: {pending} runs to do; estimated {likely_s / parallel / 3600:.1f} h of solving "
+                f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
+                f" on {where}, plus cost-matrix building")
+        return run_grid_study(config, self.defaults, results_dir, ui, workers, options.scheduler,
+                              options.retry_failed, options.retry_shared, options.best_known_file)

@@ -1,0 +1,56 @@
+"""The ``paths`` study: Fig. 3, every path planner on the same seeded pairs of each map
+(``mrtpp/scenarios/paths.toml``); its cells are (map, planner), resumable through per-map files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mrtpp.bench.paths import load_paths_config, paths_markdown, run_paths_experiment
+from mrtpp.bench.study import ReproduceOptions, StudyUi
+from mrtpp.errors import InputError
+
+
+def map_overrides(maps) -> dict[str, str]:
+    """``--map ENV=MAP`` options as ``{env: map spec}``."""
+    overrides = {}
+    for item in maps:
+        env, sep, spec = item.partition("=")
+        if not sep or not env or not spec:
+            raise InputError(f"--map '{item}': expected ENV=MAP, e.g. large=path/to/map.json")
+        overrides[env] = spec
+    return overrides
+
+
+class PathsStudy:
+    kind = "paths"
+
+    def __init__(self, path: Path, data: dict) -> None:
+        self.path = path
+
+    def cells(self):
+        """``(env, planner)`` of every map and planner."""
+        config = load_paths_config(self.path)
+        return [(entry.env, name) for entry in config.maps for name in config.planners]
+
+    def reproduce(self, options: ReproduceOptions, ui: StudyUi) -> int:
+        """Exit code 1 if a returned path collided."""
+        from mrtpp.report.paths import write_paths_report
+
+        config = load_paths_config(self.path, map_overrides=map_overrides(options.maps))
+        results_dir = options.results_dir
+        with ui.progress() as bar:
+            tasks = {}
+
+            def progress(label, done, total):
+                if label not in tasks:
+                    tasks[label] = bar.add_task(label, total=total)
+                bar.update(tasks[label], completed=done, total=total)
+
+            table = run_paths_experiment(config, results_dir, tests=options.tests, progress=progress)
+        write_paths_report(table, results_dir, config)
+        ui.say(paths_markdown(table))
+        ui.say(f"wrote {results_dir / 'paths.csv'}, {results_dir / 'paths.md'}, {results_dir / 'paths.png'}")
+        if int(table["collisions"].sum()) > 0:
+            ui.note("some returned paths collide (see the collisions column)")
+            return 1
+        return 0
