@@ -69,6 +69,15 @@ def spec_size(text: str) -> tuple[int, int]:
     return spec.n_tasks, spec.n_robots
 
 
+def is_spec(text: str) -> bool:
+    """Whether ``text`` is a ``T<tasks>R<robots>`` spec (a grid's problem files have other names)."""
+    try:
+        parse_spec(text)
+    except InputError:
+        return False
+    return True
+
+
 def derive_seed(map_name: str, spec: str, trial: int) -> int:
     """A stable 63-bit seed from (map, spec, trial), so every machine draws the same instance."""
     digest = hashlib.sha256(f"{map_name}|{spec}|{trial}".encode()).digest()

@@ -23,7 +23,8 @@ from mrtpp.data_files import SCENARIO_DIR  # noqa: F401 (where a bare scenario n
 from mrtpp.digests import json_digest
 from mrtpp.errors import InputError
 from mrtpp.maps import load_map, map_to_dict
-from mrtpp.scenario import derive_seed, draw_instance, parse_spec
+from mrtpp.problem import load_problem
+from mrtpp.scenario import derive_seed, draw_instance, is_spec, parse_spec
 from mrtpp.solver import declared
 
 BUDGET_SHARE_OF_LIMIT = 0.8  # a budget not given on the command line is fitted to at most this share of the limit
@@ -50,10 +51,44 @@ class SolverEntry:
 
 @dataclass(frozen=True)
 class Group:
-    """A named list of instance specs (Table I has two)."""
+    """A named list of instances (Table I has two), from two sources.
+
+    ``instances``: random draws on the grid's map, one per trial (``T200R50`` specs, seeds from map, spec
+    and trial). ``problems``: ``mrtpp-problem/1`` files (their paths, a folder already listed), each one
+    fixed problem run as trial 0 under its file name (the stem) with its own points, matrices and limits.
+    """
 
     name: str
     instances: tuple[str, ...]
+    problems: tuple[str, ...] = ()
+
+    def names(self) -> list[str]:
+        """Every instance name of the group: the specs, then the problem files' stems."""
+        return list(self.instances) + [problem_name(path) for path in self.problems]
+
+
+def problem_name(path: str) -> str:
+    """The instance name of a problem file in a grid: its file name without ``.json``."""
+    return Path(path).stem
+
+
+def problem_files(base: Path, items, source) -> tuple[str, ...]:
+    """The problem files ``items`` name (files, or folders of ``*.json``), relative to ``base``, in order."""
+    if not isinstance(items, list) or not all(isinstance(item, str) for item in items):
+        raise InputError(f"{source}: 'problems' must be a list of problem files or folders")
+    found = []
+    for item in items:
+        path = Path(item) if Path(item).is_absolute() else base / item
+        if path.is_dir():
+            listed = sorted(path.glob("*.json"))
+            if not listed:
+                raise InputError(f"{source}: problem folder '{item}' holds no .json file")
+            found += listed
+        elif path.is_file():
+            found.append(path)
+        else:
+            raise InputError(f"{source}: no problem file or folder '{item}'")
+    return tuple(str(path) for path in found)
 
 
 class RunKey(NamedTuple):
@@ -77,6 +112,8 @@ class GridCell:
     group: str
     entry: SolverEntry
     key: RunKey
+    problem: str | None = None
+    """The problem file of a cell from a problem source (``None``: a random draw on the map)."""
 
     @property
     def instance(self) -> str:
@@ -109,7 +146,7 @@ class BenchConfig:
 
     def group_instances(self) -> dict[str, list[str]]:
         """Each group's name and its instances, in the order the grid lists them (the tables' row order)."""
-        return {group.name: list(group.instances) for group in self.groups}
+        return {group.name: group.names() for group in self.groups}
 
     def cells(self) -> list[GridCell]:
         """Every cell of the grid, the one enumeration: group by group, instance, trial, then solver.
@@ -118,9 +155,13 @@ class BenchConfig:
         in each: its cells appear once per group.
         """
         hashes = [(entry, self.config_hash(entry)) for entry in self.solvers]
-        return [GridCell(group.name, entry, RunKey(spec, trial, entry.label, config_hash))
-                for group in self.groups for spec in group.instances for trial in range(self.trials)
-                for entry, config_hash in hashes]
+        cells = []
+        for group in self.groups:
+            cells += [GridCell(group.name, entry, RunKey(spec, trial, entry.label, config_hash))
+                      for spec in group.instances for trial in range(self.trials) for entry, config_hash in hashes]
+            cells += [GridCell(group.name, entry, RunKey(problem_name(path), 0, entry.label, config_hash), path)
+                      for path in group.problems for entry, config_hash in hashes]
+        return cells
 
     def solver_settings(self, entry: SolverEntry) -> dict:
         """Constructor settings of ``entry``, plus the search budget for solvers that take one."""
@@ -176,12 +217,13 @@ def load_config(path: str | Path) -> BenchConfig:
 
 
 def _group(path: Path, data: dict) -> Group:
-    if not isinstance(data, dict) or "instances" not in data:
-        raise InputError(f"{path}: every [[groups]] entry needs 'instances'")
-    specs = tuple(str(spec) for spec in data["instances"])
+    if not isinstance(data, dict) or not ("instances" in data or "problems" in data):
+        raise InputError(f"{path}: every [[groups]] entry needs 'instances' or 'problems'")
+    specs = tuple(str(spec) for spec in data.get("instances", []))
     for spec in specs:
         parse_spec(spec)
-    return Group(str(data.get("name", "")), specs)
+    problems = problem_files(path.parent, data["problems"], path) if "problems" in data else ()
+    return Group(str(data.get("name", "")), specs, problems)
 
 
 def _solver(path: Path, data: dict) -> SolverEntry:
@@ -305,8 +347,21 @@ def validate_grid(config: BenchConfig) -> None:
         if spec.n_robots * config.max_tasks < spec.n_tasks:
             raise InputError(f"{spec.name}: {spec.n_robots} robots x max_tasks {config.max_tasks} cannot take "
                              f"{spec.n_tasks} tasks")
-    largest = max(specs, key=lambda spec: (spec.n_tasks + spec.n_robots, spec.n_tasks))
-    draw_instance(pmap, largest, derive_seed(pmap.name, largest.name, 0), robot_radius_m=config.robot_radius_m)
+    files = {}
+    for path in (path for group in config.groups for path in group.problems):
+        if files.setdefault(problem_name(path), path) != path:
+            raise InputError(f"problem files {files[problem_name(path)]} and {path} share the instance name "
+                             f"'{problem_name(path)}'")
+        if is_spec(problem_name(path)):
+            raise InputError(f"problem file {path}: a name such as '{problem_name(path)}' is a random draw's; "
+                             "rename the file")
+        load_problem(path)
+    clash = sorted(set(files) & {spec.name for spec in specs})
+    if clash:
+        raise InputError(f"problem file {files[clash[0]]}: its name '{clash[0]}' is also a drawn instance")
+    if specs:
+        largest = max(specs, key=lambda spec: (spec.n_tasks + spec.n_robots, spec.n_tasks))
+        draw_instance(pmap, largest, derive_seed(pmap.name, largest.name, 0), robot_radius_m=config.robot_radius_m)
 
 
 def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
@@ -327,12 +382,16 @@ def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
 
 def config_to_dict(config: BenchConfig) -> dict:
     """A JSON-ready form of ``config`` (stored with the runs so reports need no scenario file)."""
-    return asdict(config)
+    data = asdict(config)
+    for group in data["groups"]:
+        if not group["problems"]:
+            del group["problems"]  # a grid of random draws is stored as before problem sources
+    return data
 
 
 def config_from_dict(data: dict) -> BenchConfig:
     """Inverse of :func:`config_to_dict`."""
     data = dict(data)
-    groups = tuple(Group(g["name"], tuple(g["instances"])) for g in data.pop("groups"))
+    groups = tuple(Group(g["name"], tuple(g["instances"]), tuple(g.get("problems", ()))) for g in data.pop("groups"))
     solvers = tuple(SolverEntry(s["name"], s["label"], dict(s["settings"])) for s in data.pop("solvers"))
     return BenchConfig(groups=groups, solvers=solvers, **data)

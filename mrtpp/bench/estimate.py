@@ -14,7 +14,7 @@ import numpy as np
 
 from mrtpp import paper_figures, registry
 from mrtpp.bench.config import BenchConfig, RunKey
-from mrtpp.scenario import spec_size
+from mrtpp.scenario import is_spec, spec_size
 from mrtpp.solver import declared
 
 
@@ -48,7 +48,9 @@ def _size(spec: str) -> np.ndarray:
 
 
 def _guess(entry, spec: str, seen: dict, budgeted: bool, config: BenchConfig) -> float:
-    mine = [instance for instance, label in seen if label == entry.label]
+    if not is_spec(spec):  # a problem file: its own budget if it has one, else the limit
+        return float(entry.settings.get("budget_s", config.budget_s)) if budgeted else config.time_limit_s
+    mine = [instance for instance, label in seen if label == entry.label and is_spec(instance)]
     if mine:
         nearest = min(mine, key=lambda instance: float(np.abs(_size(instance) - _size(spec)).sum()))
         scale = 1.0 if budgeted else _size(spec)[0] / _size(nearest)[0]  # linear in the tasks

@@ -27,7 +27,7 @@ from mrtpp.best_known import BestKnown, problem_digest
 from mrtpp.bounds import lower_bound_m
 from mrtpp.costs import build_cost_matrices
 from mrtpp.maps import load_map
-from mrtpp.problem import Problem, Solution, evaluate
+from mrtpp.problem import Problem, Solution, evaluate, load_problem
 from mrtpp.provenance import machine, versions
 from mrtpp.scenario import derive_seed, draw_instance
 from mrtpp.solver import NO_CONVERGENCE
@@ -85,6 +85,9 @@ def pending_jobs(
         if not missing:
             continue
         done.update(cell.key for cell in missing)
+        if missing[0].problem is not None:
+            jobs += problem_jobs(group, missing, settings)
+            continue
         seed = derive_seed(pmap.name, spec, trial)
         instance = draw_instance(pmap, spec, seed, robot_radius_m=config.robot_radius_m)
         progress = (lambda d, t, s=spec, k=trial: on_matrix(s, k, d, t)) if on_matrix else None
@@ -101,6 +104,15 @@ def pending_jobs(
             jobs.append(Job(group, spec, trial, seed, cell.entry, settings[cell.entry.label], cell.key.config_hash,
                             problem, matrices.build_time_s, bound, digest, label))
     return jobs
+
+
+def problem_jobs(group: str, cells: list[GridCell], settings: dict) -> list[Job]:
+    """The jobs of the cells of one problem file: its own problem (matrices, limits), no matrices built."""
+    path = cells[0].problem
+    problem = load_problem(path)
+    bound, digest = lower_bound_m(problem), problem_digest(problem)
+    return [Job(group, cell.instance, cell.trial, 0, cell.entry, settings[cell.entry.label], cell.key.config_hash,
+                problem, 0.0, bound, digest, f"file:{cell.instance}") for cell in cells]
 
 
 def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> dict:

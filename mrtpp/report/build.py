@@ -87,7 +87,9 @@ def plot_instance_routes(config: BenchConfig, rows: list[dict], out_png: Path, s
     Shows ``solver``'s routes (or the first solver with routes), each leg replanned with the grid's
     planner; the instance is redrawn from the stored seed.
     """
-    first = config.groups[0].instances[0]
+    first = next((spec for group in config.groups for spec in group.instances), None)  # a random draw
+    if first is None:
+        return None
     candidates = [r for r in rows if r["instance"] == first and r["routes"]]
     if not candidates:
         return None

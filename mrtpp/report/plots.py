@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from mrtpp.scenario import spec_size  # noqa: E402
+from mrtpp.scenario import is_spec, spec_size  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
@@ -284,7 +284,8 @@ def tradeoff_instances(table: pd.DataFrame) -> list[tuple[str, str]]:
     group by (tasks, robots), so that a Table I grid gives four panels and a one-instance grid one."""
     picks = []
     for group, part in table.groupby("group", sort=False):
-        instances = sorted(dict.fromkeys(part["instance"]), key=spec_size)
+        instances = sorted(dict.fromkeys(part["instance"]),  # problem files stay in the grid's order
+                           key=lambda name: spec_size(name) if is_spec(name) else (0, 0))
         for instance in dict.fromkeys((instances[0], instances[-1])):
             picks.append((group, instance))
     return picks
