@@ -142,7 +142,7 @@ def test_improve_takes_the_bench_draws_of_its_spec_and_lists_only_them():
     assert draw_lines(config, merged, {"a": entry("a", 1100.0)}) == [
         "large:exact:T8R2-t0: 1000.0 m by auction-ls (was 1100.0 m)"]
     assert draw_lines(config, merged, {}) == ["large:exact:T8R2-t0: 1000.0 m by auction-ls (was none)"]
-    with pytest.raises(InputError, match="--trials and --seeds must be at least 1"):
+    with pytest.raises(InputError, match="--trials and --solver-seeds must be at least 1"):
         improvement_grid("T8R2", trials=1, budget_s=0.0, seeds=1)
     with pytest.raises(InputError, match="not an anytime search"):
         improvement_grid("T8R2", trials=1, budget_s=1.0, seeds=1, solvers=("auction",))

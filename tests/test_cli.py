@@ -141,7 +141,7 @@ def test_plan_reference_reproduces_the_released_routes(test_data, tmp_path):
 
 def test_reproduce_paths_runs_the_fig3_experiment_end_to_end(tmp_path):
     # one pair per map; the medium and large envs on the smaller built-in maps, to stay within seconds
-    result = mrtpp("reproduce", "paths", "--tests", 1, "--map", "medium=small", "--map", "large=medium",
+    result = mrtpp("reproduce", "paths", "--queries", 1, "--map", "medium=small", "--map", "large=medium",
                    "--results", tmp_path)
     assert result.returncode == 0, result.stderr
     summary = list(csv.DictReader((tmp_path / "paths.csv").open()))
@@ -208,7 +208,14 @@ BAD_BENCH_INPUT = [
     (["bench", "T10R2", "--planner", "teleport"], "teleport"),
     (["bench", "T100R2"], "max_tasks"),
     (["bench", "T10R2", "--workers", "0"], "--workers"),
+    (["bench", "T10R2", "--matrix-workers", "0"], "--matrix-workers"),
+    (["bench", "T10R2", "--max-tasks", "0"], "max_tasks"),
+    (["bench", "T10R2", "--max-distance", "-5"], "max_distance_m"),
+    (["bench", "T10R2", "--robot-radius", "0"], "robot_radius_m"),
     (["reproduce", "no-such-grid"], "no-such-grid"),
+    (["reproduce", "smoke", "--queries", "5"], "--queries does not apply to study 'smoke' (a grid)"),
+    (["reproduce", "smoke", "--solvers", "magic"], "no solver 'magic' in study 'smoke'"),
+    (["reproduce", "paths", "--trials", "2"], "--trials does not apply to study 'paths' (a paths study)"),
 ]
 
 
@@ -304,3 +311,112 @@ def test_sigterm_stops_a_background_run_cleanly(tmp_path):
     with sqlite3.connect(results / "runs.sqlite") as db:
         stored = db.execute("select solver, status from runs").fetchall()
     assert stored == [("auction", "ok")]
+
+
+def test_matrix_json_is_the_problem_that_plan_and_a_grid_read(tmp_path):
+    from mrtpp.bench.config import read_problem
+    from mrtpp.bench.plan import plan_problem
+    from mrtpp.formats import write_problem
+    from mrtpp.problem import Problem, Solution, evaluate, load_problem
+
+    common = ("matrix", "--instance", "T10R2", "--seed", 1, "--planner", "exact", "--no-cache")
+    assert mrtpp(*common, "--out", tmp_path / "m.npz").returncode == 0
+    result = mrtpp(*common, "--out", tmp_path / "p.json")
+    assert result.returncode == 0, result.stderr
+    problem = load_problem(tmp_path / "p.json")
+    with np.load(tmp_path / "m.npz") as data:
+        for key in ("robots", "tasks", "C_rt", "C_t", "C_tr"):
+            assert np.array_equal(getattr(problem, key), data[key]), key
+        from_npz = Problem.from_matrices("npz", data["robots"], data["tasks"], data["C_rt"], data["C_t"], data["C_tr"])
+    assert (problem.name, problem.map) == ("T10R2-s1", "large")
+    assert (problem.max_tasks == 15).all() and (problem.max_distance == 15000.0).all()  # Table I's limits
+    assert np.array_equal(read_problem(str(tmp_path / "p.json"), {}).C_t, problem.C_t)  # a grid's problems = [...]
+    solved = mrtpp("plan", "--problem", tmp_path / "p.json", "--solver", "auction", "--solver-seed", 0,
+                   "--out", tmp_path / "sol.json")
+    assert solved.returncode == 0, solved.stderr
+    document = json.loads((tmp_path / "sol.json").read_text())
+    on_npz = plan_problem(write_problem(from_npz, tmp_path / "npz.json"), "auction", compat=None, time_limit_s=600.0,
+                          budget_s=None, seed=0)
+    assert on_npz.document["routes"] == document["routes"]
+    assert evaluate(from_npz, Solution(document["routes"])).max_distance_m == pytest.approx(document["max_distance"])
+
+
+def test_matrix_limits_and_robot_radius_reach_the_problem(tmp_path):
+    from mrtpp.costs import build_cost_matrices
+    from mrtpp.maps import load_map
+    from mrtpp.problem import load_problem
+    from mrtpp.scenario import draw_instance
+
+    out = tmp_path / "p.json"
+    result = mrtpp("matrix", "--instance", "T10R2", "--seed", 1, "--planner", "exact", "--no-cache", "--max-tasks", 6,
+                   "--max-distance", 12000, "--robot-radius", 3, "--out", out)
+    assert result.returncode == 0, result.stderr
+    problem = load_problem(out)
+    assert (problem.max_tasks == 6).all() and (problem.max_distance == 12000.0).all()
+    pmap = load_map("large")
+    wide = build_cost_matrices(pmap, draw_instance(pmap, "T10R2", 1, robot_radius_m=3.0), "exact", robot_radius_m=3.0)
+    usual = build_cost_matrices(pmap, draw_instance(pmap, "T10R2", 1), "exact")
+    assert np.array_equal(problem.C_t, wide.C_t) and not np.array_equal(problem.C_t, usual.C_t)
+    assert_bad_input(mrtpp("matrix", "--instance", "T10R2", "--max-tasks", 2, "--out", tmp_path / "q.json"),
+                     "2 robots x --max-tasks 2 cannot take 10 tasks")
+    assert_bad_input(mrtpp("matrix", "--instance", "T10R2", "--out", tmp_path / "q.csv"), "q.csv", ".json", ".npz")
+    assert not (tmp_path / "q.json").exists()
+
+
+def test_outputs_land_under_results_by_default(tmp_path):
+    cases = tmp_path / "cases.json"
+    cases.write_text(json.dumps({"format": "mrtpp-path-cases/1", "map": "large", "robot_radius": 2.5,
+                                 "cases": [{"start": [100.0, 100.0], "goal": [5900.0, 3900.0]}]}))
+    runs = [("matrix", "--instance", "T10R2", "--seed", 1, "--planner", "exact", "--no-cache"),
+            ("paths", "--map", "large", "--cases", cases, "--planners", "exact"),
+            ("maps", "show", "small")]
+    for args in runs:
+        result = mrtpp(*args, cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+    results = tmp_path / "results"
+    assert sorted(str(path.relative_to(results)) for path in results.rglob("*") if path.is_file()) == [
+        "cases/cases.csv", "maps/small.png", "problems/large-T10R2-s1-exact.json"]
+
+
+def test_bench_limits_and_robot_radius_make_a_grid_of_their_own(tmp_path):
+    import sqlite3
+    from dataclasses import replace
+
+    from mrtpp.bench.config import bench_grid, grid_name
+    from mrtpp.bench.runner import pending_jobs
+    from mrtpp.maps import load_map
+    from mrtpp.scenario import derive_seed, draw_instance
+
+    config, defaults, _ = bench_grid("T6R2", max_tasks=4, max_distance_m=20000.0, robot_radius_m=3.0)
+    assert grid_name(config, defaults) == "bench-T6R2-r3m-cap4-dmax20km"
+    (job,) = pending_jobs(replace(config, trials=1, solvers=config.solvers[:1]), set(), cache_dir=None, workers=1)
+    assert (job.problem.max_tasks == 4).all() and (job.problem.max_distance == 20000.0).all()
+    pmap = load_map("large")
+    drawn = draw_instance(pmap, "T6R2", derive_seed(pmap.name, "T6R2", 0), robot_radius_m=3.0)
+    assert np.array_equal(job.problem.tasks, drawn.tasks)
+    result = mrtpp("bench", "T6R2", "--trials", 1, "--solvers", "auction", "--max-tasks", 4, "--max-distance", 20000,
+                   "--robot-radius", 3, "--matrix-workers", 1, "--results", tmp_path, "--best-known",
+                   tmp_path / "bk.json")
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "bench-T6R2-r3m-cap4-dmax20km.csv").exists()
+    with sqlite3.connect(tmp_path / "runs.sqlite") as db:
+        (stored,) = db.execute("SELECT config FROM grids").fetchone()
+    stored = json.loads(stored)
+    assert (stored["max_tasks"], stored["max_distance_m"], stored["robot_radius_m"]) == (4, 20000.0, 3.0)
+
+
+def test_reproduce_solvers_runs_only_the_named_solvers_of_a_grid(tmp_path):
+    import sqlite3
+
+    path = tmp_path / "pick.toml"
+    path.write_text('kind = "grid"\nname = "pick"\ntrials = 1\ntime_limit_s = 60\nbudget_s = 1\n'
+                    '[[groups]]\ninstances = ["T6R2"]\n'
+                    '[[solvers]]\nname = "auction"\nlabel = "lmta"\n[[solvers]]\nname = "lrca"\n')
+    args = ("reproduce", path, "--results", tmp_path / "r", "--best-known", tmp_path / "bk.json")
+    assert_bad_input(mrtpp(*args, "--solvers", "lmta,cbba"), "no solver 'cbba' in study 'pick'",
+                     "(its solvers: lmta, auction, lrca)")
+    result = mrtpp(*args, "--solvers", "lmta")
+    assert result.returncode == 0, result.stderr
+    assert "runs: 1 new, 0 already stored" in result.stdout
+    with sqlite3.connect(tmp_path / "r" / "runs.sqlite") as db:
+        assert db.execute("SELECT solver FROM runs").fetchall() == [("lmta",)]

@@ -195,3 +195,13 @@ def test_retry_shared_reruns_the_runs_that_shared_the_machine(tmp_path, monkeypa
         after = store.rows()
     assert len(after) == len(before) and {r["concurrent_solves"] for r in after} == {1}
     assert run_grid(config, tmp_path, LocalExecutor(1), workers=1, redo_shared=True).runs == 0
+
+
+def test_numpy_values_in_a_solvers_info_are_stored_as_plain_json(tmp_path):
+    import numpy as np
+
+    with ResultsStore(tmp_path) as store:
+        store.add({"instance": "T1R1", "trial": 0, "solver": "x", "config_hash": "h", "status": "ok",
+                   "info": {"rounds": np.int64(3), "gap": np.float32(0.5), "loads": np.arange(2), "odd": {1, 2}}})
+        info = json.loads(store._db.execute("SELECT info FROM runs").fetchone()[0])
+    assert info == {"rounds": 3, "gap": 0.5, "loads": [0, 1], "odd": "{1, 2}"}

@@ -17,6 +17,7 @@ from typing import Callable
 
 from mrtpp.bench.isolation import IsolatedSolve, SolveOutcome, compile_kernels, solve_isolated
 from mrtpp.errors import InputError
+from mrtpp.provenance import machine
 
 Done = Callable[[object, SolveOutcome], None]
 COMPILE_LIMIT_S = 900.0
@@ -25,19 +26,20 @@ TIMING_WORKERS = 1
 """Solves at a time in a timing grid unless ``--workers`` says otherwise."""
 
 
-def check_workers(workers: int | None) -> None:
-    """``--workers``: none given, or at least one."""
+def check_workers(workers: int | None, option: str = "--workers") -> None:
+    """``--workers`` (or the processes of another ``option``, ``--matrix-workers``): none given, or at least one."""
     if workers is not None and workers < 1:
-        raise InputError(f"--workers {workers}: needs at least one worker")
+        raise InputError(f"{option} {workers}: needs at least one worker")
 
 
 def make_executor(workers: int | None, scheduler: str | None, timing: bool = True):
-    """``(executor, cores, note)``: where the solves run, the local processes for building matrices, a warning.
+    """``(executor, cores, note)``: where the solves run, this machine's cores (the matrix-building processes
+    unless ``--matrix-workers`` says otherwise), a warning.
 
     A timing grid runs one solve at a time by default (:data:`TIMING_WORKERS`): solves beside each other
     share cores and memory bandwidth and their times are inflated (see the README). Asking for more gives
-    ``note``, one line saying so (else ``None``). Matrices are built on every core either way (their time
-    is not a solve). With ``scheduler`` the solves run on that Dask cluster.
+    ``note``, one line saying so (else ``None``). Matrices are built before the solves, on every core by
+    default (their time is not a solve). With ``scheduler`` the solves run on that Dask cluster.
     """
     check_workers(workers)
     cores = os.cpu_count() or 1
@@ -98,6 +100,12 @@ class LocalExecutor:
                 run.kill()
 
 
+def solve_on_worker(*args) -> SolveOutcome:
+    """:func:`~mrtpp.bench.isolation.solve_isolated` on a Dask worker, with the worker's machine, so its row
+    says where it ran."""
+    return replace(solve_isolated(*args), machine=machine())
+
+
 class DaskExecutor:
     """Solves on a Dask cluster (``pip install mrtpp[cluster]``); each worker still isolates every solve.
 
@@ -120,7 +128,7 @@ class DaskExecutor:
 
         futures = {}
         for job in jobs:
-            future = self._client.submit(solve_isolated, job.problem, job.entry.name, job.settings,
+            future = self._client.submit(solve_on_worker, job.problem, job.entry.name, job.settings,
                                          config.time_limit_s, job.solver_seed, config.grace_s, pure=False)
             futures[future] = job
         try:

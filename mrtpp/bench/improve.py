@@ -57,7 +57,7 @@ def improvement_grid(spec: str, *, trials: int, budget_s: float, seeds: int, sol
         or :func:`~mrtpp.bench.config.validate_grid` rejects.
     """
     if trials < 1 or seeds < 1 or not budget_s > 0:
-        raise InputError("--trials and --seeds must be at least 1 and --budget positive")
+        raise InputError("--trials and --solver-seeds must be at least 1 and --budget positive")
     name = parse_spec(spec).name
     base = replace(load_config("bench"), name=f"best-known-{name}", groups=(Group("", (name,)),), trials=trials,
                    **{k: v for k, v in {"map": map_spec, "planner": planner}.items() if v is not None})

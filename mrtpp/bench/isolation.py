@@ -46,6 +46,7 @@ class SolveOutcome:
     info: dict = field(default_factory=dict)
     error: str | None = None
     concurrent_solves: int | None = None  # most solves running at once on this machine during this one
+    machine: dict | None = None  # where it ran, when not on the coordinator's machine (a Dask worker)
 
 
 def _timed_solve(instance, problem: Problem, time_limit_s: float, seed: int):

@@ -159,7 +159,7 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> RunRow:
         "matrix_time_s": job.matrix_time_s, "lower_bound_m": job.lower_bound_m,
         "time_limit_s": config.time_limit_s, "budget_s": config.budget_s,
         "penalty_m": config.penalty_m, "info": outcome.info, "error": outcome.error,
-        "versions": versions(), "machine": machine(),
+        "versions": versions(), "machine": outcome.machine or machine(),
         "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
     row["concurrent_solves"] = outcome.concurrent_solves

@@ -150,6 +150,15 @@ class CoordinatorLock:
         self._handle = None
 
 
+def plain_json(value):
+    """What a solver's ``info`` may hold beside JSON's own types, as JSON can store it: a NumPy scalar or
+    array (``np.int64(3)``, ``np.float32``) as its Python value, anything else as its ``repr``, so no
+    value a plug-in returns can stop the run from being stored."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    return repr(value)
+
+
 class ResultsStore:
     """``<results>/runs.sqlite``: tables ``runs``, ``grids`` and ``best_known`` of the grids, ``records`` and
     ``studies`` of the other studies (:mod:`mrtpp.bench.records`); created on first use.
@@ -273,7 +282,7 @@ class ResultsStore:
         values = {name: row.get(name) for name in COLUMNS}
         for name in JSON_COLUMNS:
             if values[name] is not None and not isinstance(values[name], str):
-                values[name] = json.dumps(values[name])
+                values[name] = json.dumps(values[name], default=plain_json)
         names = ", ".join(values)
         marks = ", ".join("?" for _ in values)
         self._db.execute(f"INSERT OR REPLACE INTO runs ({names}) VALUES ({marks})", tuple(values.values()))

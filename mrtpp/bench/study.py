@@ -9,9 +9,11 @@ one line here (or ``MRTPP_STUDIES="kind=module:Class"``).
 A study class satisfies :class:`Study`: it is built from the scenario's path and parsed TOML, it lists
 its cells (:meth:`Study.cells`, the one enumeration of what the study runs, each a typed key) and it
 reproduces itself (:meth:`Study.reproduce`) with the command line's :class:`ReproduceOptions`, talking
-to the user only through a :class:`StudyUi`, and returns the exit code. Every study stores its records
-in the results folder's ``runs.sqlite`` (grids their runs, the others :mod:`mrtpp.bench.records`), and
-:meth:`Study.report` rebuilds its tables from that store alone (``mrtpp report``).
+to the user only through a :class:`StudyUi`, and returns the exit code. It declares the options it
+takes (:attr:`Study.options`); :func:`reproduce_study` refuses any other that was given, naming it.
+Every study stores its records in the results folder's ``runs.sqlite`` (grids their runs, the others
+:mod:`mrtpp.bench.records`), and :meth:`Study.report` rebuilds its tables from that store alone
+(``mrtpp report``).
 """
 
 from __future__ import annotations
@@ -37,6 +39,16 @@ DEFAULT_KIND = "grid"
 PLUGIN_ENV = "MRTPP_STUDIES"
 
 
+OPTION_FLAGS: dict[str, str] = {
+    "trials": "--trials", "time_limit_s": "--time-limit", "budget_s": "--budget", "solvers": "--solvers",
+    "workers": "--workers", "matrix_workers": "--matrix-workers", "scheduler": "--scheduler",
+    "queries": "--queries", "maps": "--map", "retry_failed": "--retry-failed", "retry_shared": "--retry-shared",
+    "best_known_file": "--best-known",
+}
+"""The options a study may take (:attr:`Study.options`), each :class:`ReproduceOptions` field with its
+command-line flag; ``results_dir`` and ``command`` apply to every study."""
+
+
 @dataclass(frozen=True)
 class ReproduceOptions:
     """The options of ``mrtpp reproduce``; each study reads those it takes (``None``: the scenario's)."""
@@ -46,10 +58,17 @@ class ReproduceOptions:
     trials: int | None = None
     time_limit_s: float | None = None
     budget_s: float | None = None
+    solvers: tuple[str, ...] = ()
+    """Labels or registry names of the scenario's solvers to run (``()``: all of them)."""
     workers: int | None = None
+    """Solves at a time (``None``: one)."""
+    matrix_workers: int | None = None
+    """Processes building cost matrices (``None``: every core)."""
     scheduler: str | None = None
-    tests: int | None = None
+    queries: int | None = None
+    """Start/goal pairs per map of a path study."""
     maps: tuple[str, ...] = ()
+    """``ENV=FILE`` map replacements of a path study."""
     retry_failed: bool = False
     retry_shared: bool = False
     best_known_file: Path | None = None
@@ -59,6 +78,11 @@ class ReproduceOptions:
     def folder(self, study: str) -> Path:
         """The results folder of study ``study``: ``results_dir``, else ``results/<study>``."""
         return Path(self.results_dir) if self.results_dir is not None else Path("results") / study
+
+    def given(self) -> list[str]:
+        """The fields of :data:`OPTION_FLAGS` that differ from their defaults: the options that were given."""
+        defaults = ReproduceOptions()
+        return [name for name in OPTION_FLAGS if getattr(self, name) != getattr(defaults, name)]
 
 
 class StudyUi(Protocol):
@@ -77,6 +101,9 @@ class Study(Protocol):
     """One experiment: built from its scenario file, its cells enumerated once, reproduced on request."""
 
     kind: str
+    options: frozenset[str]
+    """The :class:`ReproduceOptions` fields it reads (keys of :data:`OPTION_FLAGS`); giving another is an error."""
+    path: Path
 
     def __init__(self, path: Path, data: dict) -> None: ...
 
@@ -147,3 +174,39 @@ def load_study(what: str | Path) -> Study:
     """The study a scenario file declares; a bare name such as ``table1`` is ``mrtpp/scenarios/table1.toml``."""
     path, data = read_scenario(what)
     return study_class(scenario_kind(path, data))(path, data)
+
+
+def kind_phrase(kind: str) -> str:
+    """How an error names a study's kind: ``a grid``, ``a paths study``, ``an anytime study``."""
+    if kind == "grid":
+        return "a grid"
+    return f"{'an' if kind[:1] in 'aeiou' else 'a'} {kind} study"
+
+
+def check_options(study: Study, options: ReproduceOptions) -> None:
+    """An InputError naming the first option given that ``study`` does not take (:attr:`Study.options`;
+    a plug-in study that declares none takes them all)."""
+    taken = getattr(study, "options", None)
+    if taken is None:
+        return
+    for name in options.given():
+        if name not in taken:
+            raise InputError(f"{OPTION_FLAGS[name]} does not apply to study '{Path(study.path).stem}' "
+                             f"({kind_phrase(study.kind)})")
+
+
+def check_solvers(wanted: Iterable[str], known: Iterable[str], study: str) -> None:
+    """An InputError unless every name of ``--solvers`` is one of ``known`` (the study's labels and
+    names), listing them."""
+    known = list(dict.fromkeys(known))
+    unknown = [name for name in wanted if name not in known]
+    if unknown:
+        raise InputError(f"--solvers: no solver '{unknown[0]}' in study '{study}' (its solvers: {', '.join(known)})")
+
+
+def reproduce_study(what: str | Path, options: ReproduceOptions, ui: StudyUi) -> int:
+    """``mrtpp reproduce``: the study ``what`` names (:func:`load_study`), its options checked
+    (:func:`check_options`), reproduced; the exit code."""
+    study = load_study(what)
+    check_options(study, options)
+    return study.reproduce(options, ui)

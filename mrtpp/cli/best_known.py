@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from mrtpp.cli.app import best_app
-from mrtpp.cli.ui import BK_HELP, CliUi, csv_list, out, progress_bars
+from mrtpp.cli.ui import BK_DEFAULT, BK_HELP, CliUi, csv_list, out, progress_bars
 
 
 @best_app.command("improve")
@@ -16,22 +16,29 @@ def best_known_improve(
     spec: str = typer.Argument(..., metavar="SPEC", help="Instance spec such as T200R50 (draws as in mrtpp bench)."),
     trials: int = typer.Option(1, "--trials", help="Draws 0..N-1 of the spec."),
     budget_s: float = typer.Option(60.0, "--budget", help="Search budget of every solve (s)."),
-    seeds: int = typer.Option(1, "--seeds", help="Solver seeds per draw and solver."),
-    solvers: Optional[str] = typer.Option(None, "--solvers", help="Anytime solvers (default: lkh3-minmax, "
-                                          "auction-ls, ortools-minmax)."),
-    map_spec: Optional[str] = typer.Option(None, "--map", help="Built-in map name or map file."),
-    planner: Optional[str] = typer.Option(None, "--planner", help="Planner for the cost matrices."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="Solver processes (default: CPU cores)."),
-    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (its store)."),
-    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
+    solver_seeds: int = typer.Option(1, "--solver-seeds", help="Solver seeds 0..N-1 per draw and solver."),
+    solvers: Optional[str] = typer.Option(None, "--solvers", metavar="NAMES",
+                                          show_default="lkh3-minmax, auction-ls, ortools-minmax",
+                                          help="Anytime solvers, comma-separated."),
+    map_spec: Optional[str] = typer.Option(None, "--map", metavar="NAME|FILE", show_default="mrtpp bench's",
+                                           help="Built-in map name or map file."),
+    planner: Optional[str] = typer.Option(None, "--planner", show_default="mrtpp bench's",
+                                          help="Planner for the cost matrices."),
+    workers: int = typer.Option(1, "--workers", help="Solves at a time."),
+    matrix_workers: Optional[int] = typer.Option(None, "--matrix-workers", show_default="all cores",
+                                                 help="Processes building the cost matrices."),
+    results_dir: Path = typer.Option(Path("results"), "--results", metavar="DIR", help="Results folder (its store)."),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", show_default=BK_DEFAULT, help=BK_HELP),
 ) -> None:
     """Spend long budgets of the strongest anytime solvers to lower the stored best-known solutions."""
+    from mrtpp.bench.executors import check_workers
     from mrtpp.bench.improve import improve_registry, improvement_grid
     from mrtpp.studies.grid import executor_for
 
-    config = improvement_grid(spec, trials=trials, budget_s=budget_s, seeds=seeds, map_spec=map_spec, planner=planner,
-                              solvers=tuple(csv_list(solvers)) if solvers else None)
-    executor, workers = executor_for(CliUi(), workers, None, timing=False)
+    config = improvement_grid(spec, trials=trials, budget_s=budget_s, seeds=solver_seeds, map_spec=map_spec,
+                              planner=planner, solvers=tuple(csv_list(solvers)) if solvers else None)
+    check_workers(matrix_workers, "--matrix-workers")
+    executor, cores = executor_for(CliUi(), workers, None, timing=False)
     with progress_bars() as bar:
         task = bar.add_task("improve", total=None)
 
@@ -40,7 +47,7 @@ def best_known_improve(
             bar.update(task, advance=1, description=f"{instance} {solver} seed {seed}: {found}"
                                                     f"{' (new best)' if improved else ''}")
 
-        lines = improve_registry(config, results_dir, executor, seeds=seeds, workers=workers,
+        lines = improve_registry(config, results_dir, executor, seeds=solver_seeds, workers=matrix_workers or cores,
                                  best_known_file=best_known_file, on_start=lambda count: bar.update(task, total=count),
                                  on_result=on_result)
     for line in lines:
@@ -49,9 +56,10 @@ def best_known_improve(
 
 @best_app.command("show")
 def best_known_show(
-    results_dir: Optional[Path] = typer.Option(None, "--results", help="Also a line per grid of this folder's "
-                                               "store (as its markdown report gives it)."),
-    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
+    results_dir: Optional[Path] = typer.Option(None, "--results", metavar="DIR", show_default="the registry alone",
+                                               help="Also a line per grid of this folder's store (as its markdown "
+                                               "report gives it)."),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", show_default=BK_DEFAULT, help=BK_HELP),
 ) -> None:
     """Say who found the registry's best-known solutions, over all of it and per grid of a results folder."""
     from mrtpp.report.build import attribution_lines

@@ -25,14 +25,17 @@ def maps_list() -> None:
 
 @maps_app.command("show")
 def maps_show(
-    map_spec: str = typer.Argument(..., metavar="MAP", help="Built-in name or path to a map file."),
-    out_png: Path = typer.Option(Path("map.png"), "--out", help="PNG file to write."),
-    robot_radius_m: Optional[float] = typer.Option(
-        None, "--robot-radius", help="Robot radius for the collision polygons (m) (default: the map's own)."),
+    map_spec: str = typer.Argument(..., metavar="NAME|FILE", help="Built-in name or path to a map file."),
+    out_png: Optional[Path] = typer.Option(None, "--out", show_default="results/maps/NAME.png",
+                                           help="PNG file to write (its folder made if needed)."),
+    robot_radius_m: Optional[float] = typer.Option(None, "--robot-radius", show_default="the map's own",
+                                                   help="Robot radius for the collision polygons (m)."),
 ) -> None:
     """Draw a map: obstacles, collision polygons, task and depot areas."""
     from mrtpp.report.mapplot import write_map_png
 
+    if out_png is None:
+        out_png = Path("results/maps") / f"{Path(map_spec).stem}.png"
     out.print(f"wrote {write_map_png(map_spec, out_png, robot_radius_m)}")
 
 
@@ -54,8 +57,9 @@ def maps_generate(
 def maps_figure(
     out_png: Path = typer.Option(Path("results/maps.png"), "--out", help="PNG file to write."),
     paper_maps: Optional[Path] = typer.Option(
-        None, "--paper-maps", help="Folder holding the paper's paper-{large,medium,small}-map.json (not "
-        "shipped with mrtpp), drawn above the built-in maps."),
+        None, "--paper-maps", metavar="DIR", show_default="the built-in maps alone", help="Folder holding the "
+        "paper's paper-large-map.json, paper-medium-map.json and paper-small-map.json (not shipped with mrtpp), "
+        "drawn above the built-in maps."),
 ) -> None:
     """Draw the built-in maps side by side, with the paper's three maps above them when --paper-maps is given."""
     from mrtpp.report.mapplot import write_maps_figure

@@ -17,13 +17,14 @@ from mrtpp.cli.ui import console, out, print_table
 def perf(
     quick: bool = typer.Option(False, "--quick", help="Fewer repetitions of the same workloads."),
     out_file: Path = typer.Option(Path("results/perf.json"), "--out", help="JSON file to write."),
-    check_file: Optional[Path] = typer.Option(None, "--check", help="Baseline file: time the working tree beside "
-                                              "the revision it names; fail on regressions."),
-    against: Optional[str] = typer.Option(None, "--against", help="Time the working tree beside this revision "
-                                          "(commit, tag, HEAD~1); fail on regressions."),
+    check_file: Optional[Path] = typer.Option(None, "--check", show_default="no check", help="Baseline file: time "
+                                              "the working tree beside the revision it names; fail on regressions."),
+    against: Optional[str] = typer.Option(None, "--against", show_default="no revision", help="Time the working "
+                                          "tree beside this revision (commit, tag, HEAD~1); fail on regressions."),
     tolerance: float = typer.Option(0.30, "--tolerance", help="Allowed slowdown against the revision (0.30 = 30%)."),
-    save_baseline_file: Optional[Path] = typer.Option(None, "--save-baseline", help="Write a baseline file naming "
-                                                      "HEAD and its quality figures (the code must be committed)."),
+    save_baseline_file: Optional[Path] = typer.Option(None, "--save-baseline", show_default="none written",
+                                                      help="Write a baseline file naming HEAD and its quality figures "
+                                                      "(the code must be committed)."),
     inflation: bool = typer.Option(False, "--inflation", help="Instead: time solves alone and beside a busy "
                                    "search (what a second --workers would do to every stored time)."),
 ) -> None:

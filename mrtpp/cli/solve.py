@@ -15,41 +15,53 @@ from mrtpp.cli.ui import console, csv_list, out, print_table, progress_bars
 
 @app.command()
 def matrix(
-    map_spec: str = typer.Option("large", "--map", help="Built-in map name or map file."),
-    instance_spec: str = typer.Option(..., "--instance", help="Instance spec such as T200R20, or an "
-                                      "mrtpp-instance/1 file (e.g. the paper's example instance)."),
-    seed: int = typer.Option(0, "--seed", help="Instance seed."),
-    planner: str = typer.Option("ovs", "--planner", help="Path planner (ovs, exact, ...)."),
-    out_file: Path = typer.Option(..., "--out", help="Output .npz with points and matrices."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="Worker processes (default: all cores)."),
-    robot_radius_m: float = typer.Option(2.5, "--robot-radius", help="Robot radius (m)."),
+    map_spec: str = typer.Option("large", "--map", metavar="NAME|FILE", help="Built-in map name or map file."),
+    instance_spec: str = typer.Option(..., "--instance", metavar="SPEC|FILE", help="Instance spec such as T200R20, "
+                                      "or an mrtpp-instance/1 file (e.g. the paper's example instance)."),
+    seed: int = typer.Option(0, "--seed", help="Instance seed: the draw of the spec."),
+    planner: str = typer.Option("ovs", "--planner", help="Path planner (ovs, exact, astar, jps, rrtstar, ...)."),
+    out_file: Optional[Path] = typer.Option(None, "--out", show_default="results/problems/MAP-SPEC-sSEED-PLANNER.json",
+                                            help="FILE.json: an mrtpp-problem/1 file (for mrtpp plan --problem "
+                                            "and a grid's problems); FILE.npz: the points and matrices alone."),
+    max_tasks: int = typer.Option(15, "--max-tasks", help="Tasks per robot (L_max) of the problem file."),
+    max_distance_m: float = typer.Option(15000.0, "--max-distance", help="Route length per robot (D_max) of the "
+                                         "problem file (m)."),
+    robot_radius_m: float = typer.Option(2.5, "--robot-radius", help="Robot radius of the draw and the paths (m)."),
+    matrix_workers: Optional[int] = typer.Option(None, "--matrix-workers", show_default="all cores",
+                                                 help="Processes building the matrices."),
     cache: bool = typer.Option(True, "--cache/--no-cache", help="Use results/cache/."),
-    compat: Optional[str] = typer.Option(None, "--compat", help="'reference': return legs as the released "
-                                         "code takes them (the reverse of the depot-to-task paths)."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786: "
-                                            "build the matrices on its workers (the same matrices)."),
+    compat: Optional[str] = typer.Option(None, "--compat", show_default="default", help="'reference': return legs "
+                                         "as the released code takes them (the reverse of the depot-to-task paths)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", show_default="local processes",
+                                            help="Dask scheduler address tcp://host:8786: build the matrices on "
+                                            "its workers (the same matrices)."),
 ) -> None:
     """Draw (or read) an instance and build its robot-task, task-task and task-robot cost matrices."""
+    from mrtpp.bench.executors import check_workers
     from mrtpp.bench.matrix import matrix_job
 
-    job = matrix_job(map_spec, instance_spec, seed=seed, planner=planner, robot_radius_m=robot_radius_m, compat=compat)
+    check_workers(matrix_workers, "--matrix-workers")
+    job = matrix_job(map_spec, instance_spec, seed=seed, planner=planner, robot_radius_m=robot_radius_m, compat=compat,
+                     max_tasks=max_tasks, max_distance_m=max_distance_m, out_file=out_file)
     with progress_bars() as bar:
         task = bar.add_task(job.label, total=None)
-        matrices = job.build(workers=workers, cache_dir=Path("results/cache") if cache else None, scheduler=scheduler,
-                             progress=lambda done, total: bar.update(task, completed=done, total=total))
-    out.print(job.summary(matrices, job.save(out_file, matrices)))
+        matrices = job.build(workers=matrix_workers, cache_dir=Path("results/cache") if cache else None,
+                             scheduler=scheduler, progress=lambda done, total: bar.update(task, completed=done,
+                                                                                          total=total))
+    out.print(job.summary(matrices, job.save(matrices)))
 
 
 @app.command()
 def paths(
-    map_spec: str = typer.Option(..., "--map", help="Built-in map name or map file."),
+    map_spec: str = typer.Option(..., "--map", metavar="NAME|FILE", help="Built-in map name or map file."),
     cases_file: Path = typer.Option(..., "--cases", help="mrtpp-path-cases/1 file."),
-    planners: str = typer.Option("ovs,exact", "--planners", help="Comma-separated planner names."),
-    out_file: Path = typer.Option(Path("paths.csv"), "--out", help="CSV file to write."),
+    planners: str = typer.Option("ovs,exact", "--planners", metavar="NAMES", help="Comma-separated planner names."),
+    out_file: Optional[Path] = typer.Option(None, "--out", show_default="results/cases/CASES.csv (CASES: the "
+                                            "cases file's name)", help="CSV file to write (its folder made if needed)."),
 ) -> None:
     """Plan every case of a path-cases file with each planner; one CSV row per case and planner.
 
-    ``expansions`` is the number of nodes a node search (``astar``, ``jps``, ``neural-astar``) expanded,
+    The expansions column is the number of nodes a node search (astar, jps, neural-astar) expanded,
     empty for the other planners.
     """
     from mrtpp.bench.queries import case_summaries, plan_cases, write_case_rows
@@ -68,6 +80,7 @@ def paths(
             bar.update(tasks[name], completed=done)
 
         rows = plan_cases(pmap, cases, names, progress)
+    out_file = out_file or Path("results/cases") / f"{cases_file.stem}.csv"
     write_case_rows(rows, out_file)
     for line in case_summaries(rows, names):
         out.print(line)
@@ -76,20 +89,24 @@ def paths(
 
 @app.command()
 def plan(
-    problem_file: Path = typer.Option(..., "--problem", help="mrtpp-problem/1 file with cost matrices."),
-    solver: str = typer.Option("auction", "--solver", help="Task solver name."),
-    compat: Optional[str] = typer.Option(None, "--compat", help="'reference' = the released code's behaviour."),
+    problem_file: Path = typer.Option(..., "--problem", help="mrtpp-problem/1 file with cost matrices (mrtpp matrix "
+                                      "--out FILE.json, mrtpp convert)."),
+    solver: str = typer.Option("auction", "--solver", metavar="NAME", help="Task solver name."),
+    compat: Optional[str] = typer.Option(None, "--compat", show_default="default",
+                                         help="'reference' = the released code's behaviour."),
     time_limit_s: float = typer.Option(600.0, "--time-limit", help="Time limit (s)."),
-    budget_s: Optional[float] = typer.Option(None, "--budget", help="Search budget of an anytime solver (s)."),
-    seed: int = typer.Option(0, "--seed", help="Seed passed to the solver."),
-    out_file: Optional[Path] = typer.Option(None, "--out", help="mrtpp-solution/1 file to write."),
+    budget_s: Optional[float] = typer.Option(None, "--budget", show_default="the solver's own",
+                                             help="Search budget of an anytime solver (s)."),
+    solver_seed: int = typer.Option(0, "--solver-seed", help="Seed passed to the solver."),
+    out_file: Optional[Path] = typer.Option(None, "--out", show_default="none written",
+                                            help="mrtpp-solution/1 file to write."),
 ) -> None:
     """Solve one problem with one task solver and evaluate the routes with the one evaluator."""
     from mrtpp.bench.plan import SolveFailed, plan_problem
 
     try:
         planned = plan_problem(problem_file, solver, compat=compat, time_limit_s=time_limit_s, budget_s=budget_s,
-                               seed=seed)
+                               seed=solver_seed)
     except SolveFailed as err:
         console.print(f"mrtpp: {err}")
         raise typer.Exit(1)
@@ -108,14 +125,16 @@ def plan(
 def convert(
     instance_file: Path = typer.Argument(..., metavar="FILE", help="A TSPLIB (.tsp, .atsp) or min-max mTSP file."),
     out_file: Path = typer.Option(..., "--out", help="mrtpp-problem/1 file to write."),
-    robots: Optional[int] = typer.Option(None, "--robots", help="Robots (an mTSP file names its own)."),
-    depots: Optional[str] = typer.Option(None, "--depots", help="Depot node ids (1-based): one for every robot, "
-                                         "or one per robot, comma-separated (default: node 1)."),
-    real_distances: Optional[bool] = typer.Option(None, "--real/--rounded", help="Unrounded Euclidean lengths, "
-                                                  "or TSPLIB's rounding (default: the format's)."),
-    max_tasks: Optional[int] = typer.Option(None, "--max-tasks", help="Tasks per robot (default: no limit)."),
-    max_distance: Optional[float] = typer.Option(None, "--max-distance", help="Route length per robot "
-                                                 "(default: no limit)."),
+    robots: Optional[int] = typer.Option(None, "--robots", show_default="an mTSP file's own",
+                                         help="Robots (a TSPLIB file names none: give --robots or --depots)."),
+    depots: Optional[str] = typer.Option(None, "--depots", metavar="IDS", show_default="node 1",
+                                         help="Depot node ids (1-based): one for every robot, or one per robot, "
+                                         "comma-separated."),
+    real_distances: Optional[bool] = typer.Option(None, "--real/--rounded", show_default="the format's",
+                                                  help="Unrounded Euclidean lengths, or TSPLIB's rounding."),
+    max_tasks: Optional[int] = typer.Option(None, "--max-tasks", show_default="no limit", help="Tasks per robot."),
+    max_distance: Optional[float] = typer.Option(None, "--max-distance", show_default="no limit",
+                                                 help="Route length per robot."),
 ) -> None:
     """Convert an instance file of another format into an mrtpp-problem/1 file (mrtpp plan, grids)."""
     from mrtpp.formats import convert as convert_file
@@ -131,8 +150,9 @@ def bounds(
     problem_files: list[Path] = typer.Argument(..., metavar="FILE...", help="Problem files of any format "
                                                "mrtpp reads (mrtpp-problem/1, TSPLIB with one robot, mTSP)."),
 ) -> None:
-    """Every lower bound on the largest route of each problem (mrtpp/bounds.py): the farthest round trip,
-    the matching bound, the depot-forest bound and the best of them."""
+    """Every lower bound on the largest route of each problem (mrtpp/bounds.py).
+
+    The farthest round trip, the matching bound, the depot-forest bound and the best of them."""
     from mrtpp.bounds import lower_bounds
     from mrtpp.formats import read_instance
 

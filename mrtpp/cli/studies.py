@@ -9,89 +9,131 @@ from typing import Optional
 
 import typer
 
+from mrtpp.bench.study import read_scenario
 from mrtpp.cli.app import app, store_app
-from mrtpp.cli.ui import BK_HELP, CliUi, console, exit_with, out
+from mrtpp.cli.ui import BK_DEFAULT, BK_HELP, CliUi, console, csv_list, exit_with, out
+
+
+BENCH = read_scenario("bench")[1]
+"""mrtpp/scenarios/bench.toml, whose settings mrtpp bench --help shows as its defaults."""
 
 
 @app.command()
 def bench(
     spec: str = typer.Argument(..., metavar="SPEC", help="Instance spec such as T200R50."),
-    trials: Optional[int] = typer.Option(None, "--trials", help="Trials (instance draws)."),
-    solvers: Optional[str] = typer.Option(None, "--solvers", help="Comma-separated solver names, or 'all'."),
-    map_spec: Optional[str] = typer.Option(None, "--map", help="Built-in map name or map file."),
-    planner: Optional[str] = typer.Option(None, "--planner", help="Planner for the cost matrices."),
-    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Failure limit per solve (s)."),
-    budget_s: Optional[float] = typer.Option(None, "--budget", help="Search budget of the anytime baselines (s)."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="Solves at a time (default 1: honest timings; "
-                                          "matrices always use every core)."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
-    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder (store, tables, plots)."),
+    trials: Optional[int] = typer.Option(None, "--trials", show_default=str(BENCH["trials"]),
+                                         help="Trials (instance draws)."),
+    solvers: Optional[str] = typer.Option(None, "--solvers", metavar="NAMES",
+                                          show_default=", ".join(s["name"] for s in BENCH["solvers"]),
+                                          help="Comma-separated solver names, or 'all'."),
+    map_spec: Optional[str] = typer.Option(None, "--map", metavar="NAME|FILE", show_default=BENCH["map"],
+                                           help="Built-in map name or map file."),
+    planner: Optional[str] = typer.Option(None, "--planner", show_default=BENCH["planner"],
+                                          help="Planner for the cost matrices."),
+    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", show_default=f"{BENCH['time_limit_s']:g}",
+                                                 help="Failure limit per solve (s)."),
+    budget_s: Optional[float] = typer.Option(None, "--budget", show_default=f"{BENCH['budget_s']:g}, fitted under "
+                                             "a shorter --time-limit",
+                                             help="Search budget of the anytime solvers (s)."),
+    max_tasks: Optional[int] = typer.Option(None, "--max-tasks", show_default=str(BENCH["max_tasks"]),
+                                            help="Tasks per robot (L_max)."),
+    max_distance_m: Optional[float] = typer.Option(None, "--max-distance",
+                                                   show_default=f"{BENCH['max_distance_m']:g}",
+                                                   help="Route length per robot (D_max, m)."),
+    robot_radius_m: Optional[float] = typer.Option(None, "--robot-radius", show_default=f"{BENCH['robot_radius_m']:g}",
+                                                   help="Robot radius of the draws and the paths (m)."),
+    workers: Optional[int] = typer.Option(None, "--workers", show_default="1", help="Solves at a time (1: honest "
+                                          "timings; more share the cores and inflate the stored times)."),
+    matrix_workers: Optional[int] = typer.Option(None, "--matrix-workers", show_default="all cores",
+                                                 help="Processes building the cost matrices."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", show_default="local processes",
+                                            help="Dask scheduler address tcp://host:8786: solves and matrices on "
+                                            "its workers."),
+    results_dir: Path = typer.Option(Path("results"), "--results", metavar="DIR",
+                                     help="Results folder (store, tables, plots)."),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="Run the grid's stored timeouts and crashes "
                                       "again, replacing their rows (infeasible results are answers and stay)."),
     retry_shared: bool = typer.Option(False, "--retry-shared", help="Run again, one at a time, the grid's stored runs "
                                       "that ran beside another solve (inflated times), replacing their rows."),
-    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", show_default=BK_DEFAULT, help=BK_HELP),
 ) -> None:
     """Benchmark one instance spec; defaults from mrtpp/scenarios/bench.toml.
 
-    Other settings than the defaults (map, planner, limits, budget) make a grid of their own in the same
-    results folder, named after what differs (``bench-T200R50-medium-limit60s``); trials and solvers
-    extend the grid.
+    Other settings than the defaults (map, planner, limits, budget, robot radius) make a grid of their own
+    in the same results folder, named after what differs (bench-T200R50-medium-limit60s); trials and
+    solvers extend the grid.
     """
     from mrtpp.bench.config import bench_grid
 
     config, defaults, note = bench_grid(spec, trials=trials, solvers=solvers, map=map_spec, planner=planner,
-                                        time_limit_s=time_limit_s, budget_s=budget_s)
+                                        time_limit_s=time_limit_s, budget_s=budget_s, max_tasks=max_tasks,
+                                        max_distance_m=max_distance_m, robot_radius_m=robot_radius_m)
     if note:
         console.print(note)
     from mrtpp.studies.grid import run_grid_study
 
     exit_with(run_grid_study(config, defaults, results_dir, CliUi(), workers, scheduler, retry_failed, retry_shared,
-                         best_known_file))
+                             best_known_file, matrix_workers=matrix_workers))
 
 
 @app.command()
 def reproduce(
-    what: str = typer.Argument(..., help="table1 (Table I), paths (Fig. 3), another grid of mrtpp/scenarios/ "
-                               "(e.g. smoke), or a scenario TOML file."),
-    trials: Optional[int] = typer.Option(None, "--trials", help="Override the scenario's trials."),
-    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", help="Override the failure limit (s)."),
-    budget_s: Optional[float] = typer.Option(None, "--budget", help="Override the anytime search budget (s)."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="Solves at a time (default 1: honest timings; "
-                                          "matrices always use every core)."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address tcp://host:8786."),
-    tests: Optional[int] = typer.Option(None, "--tests", help="paths: start/goal pairs per map (default 1000)."),
-    maps: Optional[list[str]] = typer.Option(None, "--map", help="paths: ENV=MAP replaces a map, e.g. "
+    what: str = typer.Argument(..., metavar="STUDY", help="table1 (Table I), paths (Fig. 3), scaling, anytime, "
+                               "another scenario of mrtpp/scenarios/ (e.g. smoke), or a scenario TOML file."),
+    trials: Optional[int] = typer.Option(None, "--trials", show_default="the scenario's",
+                                         help="Grids: the trials (instance draws)."),
+    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", show_default="the scenario's",
+                                                 help="Grids, scaling: the failure limit (s)."),
+    budget_s: Optional[float] = typer.Option(None, "--budget", show_default="the scenario's",
+                                             help="Grids, scaling: the anytime search budget (s)."),
+    solvers: Optional[str] = typer.Option(None, "--solvers", metavar="NAMES", show_default="all the scenario's",
+                                          help="Grids, scaling, anytime: run only these of the scenario's solvers "
+                                          "(labels or names, comma-separated)."),
+    workers: Optional[int] = typer.Option(None, "--workers", show_default="1", help="Grids, anytime: solves at a "
+                                          "time (1: honest timings; more share the cores and inflate the stored "
+                                          "times)."),
+    matrix_workers: Optional[int] = typer.Option(None, "--matrix-workers", show_default="all cores",
+                                                 help="Grids, scaling: processes building the cost matrices."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS", show_default="local processes",
+                                            help="Grids, scaling: Dask scheduler address tcp://host:8786, "
+                                            "solves and matrices on its workers."),
+    queries: Optional[int] = typer.Option(None, "--queries", show_default="the scenario's",
+                                          help="Paths: start/goal pairs per map."),
+    maps: Optional[list[str]] = typer.Option(None, "--map", metavar="ENV=FILE", show_default="the scenario's",
+                                             help="Paths: a map in place of the scenario's for ENV, e.g. "
                                              "large=path/to/paper-large-map.json (repeatable)."),
-    results_dir: Optional[Path] = typer.Option(None, "--results", help="Results folder (default: results/NAME, "
-                                               "e.g. results/table1)."),
-    retry_failed: bool = typer.Option(False, "--retry-failed", help="Run the grid's stored timeouts and crashes "
+    results_dir: Optional[Path] = typer.Option(None, "--results", metavar="DIR", show_default="results/STUDY",
+                                               help="Results folder."),
+    retry_failed: bool = typer.Option(False, "--retry-failed", help="Grids: run the stored timeouts and crashes "
                                       "again, replacing their rows."),
-    retry_shared: bool = typer.Option(False, "--retry-shared", help="Run again, one at a time, the grid's stored runs "
-                                      "that ran beside another solve (inflated times), replacing their rows."),
-    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP + " Grids "
-                                                   "only: anytime, scaling and paths keep their own references."),
+    retry_shared: bool = typer.Option(False, "--retry-shared", help="Grids: run again, one at a time, the stored "
+                                      "runs that ran beside another solve (inflated times), replacing their rows."),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", show_default=BK_DEFAULT,
+                                                   help=BK_HELP + " Grids only."),
 ) -> None:
     """Reproduce a whole experiment (resumable: finished runs are never redone).
 
-    The scenario file's ``kind`` (grid, scaling, anytime, paths) names the study that runs it."""
-    from mrtpp.bench.study import ReproduceOptions, load_study
+    The scenario file's kind (grid, scaling, anytime, paths) names the study that runs it; an option
+    its kind does not take is an error."""
+    from mrtpp.bench.study import ReproduceOptions, reproduce_study
 
     command = "mrtpp reproduce " + " ".join(sys.argv[sys.argv.index("reproduce") + 1:]) \
         if "reproduce" in sys.argv else None
     options = ReproduceOptions(results_dir=results_dir, trials=trials, time_limit_s=time_limit_s, budget_s=budget_s,
-                               workers=workers, scheduler=scheduler, tests=tests, maps=tuple(maps or ()),
-                               retry_failed=retry_failed, retry_shared=retry_shared, best_known_file=best_known_file,
-                               command=command)
-    exit_with(load_study(what).reproduce(options, CliUi()))
+                               solvers=tuple(csv_list(solvers)) if solvers is not None else (), workers=workers,
+                               matrix_workers=matrix_workers, scheduler=scheduler, queries=queries,
+                               maps=tuple(maps or ()), retry_failed=retry_failed, retry_shared=retry_shared,
+                               best_known_file=best_known_file, command=command)
+    exit_with(reproduce_study(what, options, CliUi()))
 
 
 @app.command()
 def report(
-    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder with runs.sqlite."),
-    verify: int = typer.Option(0, "--verify", metavar="N", help="Also rerun up to N stored deterministic runs "
-                               "per grid and check they give the same routes (exit 1 if not)."),
-    best_known_file: Optional[Path] = typer.Option(None, "--best-known", metavar="FILE", help=BK_HELP),
+    results_dir: Path = typer.Option(Path("results"), "--results", metavar="DIR",
+                                     help="Results folder with runs.sqlite."),
+    verify: int = typer.Option(0, "--verify", help="Also rerun up to this many stored deterministic runs per grid "
+                               "and check they give the same routes (exit 1 if not)."),
+    best_known_file: Optional[Path] = typer.Option(None, "--best-known", show_default=BK_DEFAULT, help=BK_HELP),
 ) -> None:
     """Rebuild every table and plot from the results store, without rerunning anything; list its grids.
 
@@ -125,10 +167,12 @@ def report(
 
 @store_app.command("upgrade")
 def store_upgrade(
-    results_dir: Path = typer.Option(Path("results"), "--results", help="Results folder to convert."),
+    results_dir: Path = typer.Option(Path("results"), "--results", metavar="DIR", help="Results folder to convert."),
 ) -> None:
-    """Convert a results folder written by an earlier mrtpp, in place: an older store's schema, the JSON-lines
-    records of the scaling and anytime studies and the paths study's per-map tables all go into runs.sqlite."""
+    """Convert a results folder written by an earlier mrtpp, in place.
+
+    An older store's schema, the JSON-lines records of the scaling and anytime studies and the paths
+    study's per-map tables all go into runs.sqlite."""
     from mrtpp.bench.upgrade import upgrade_folder
 
     for line in upgrade_folder(results_dir):

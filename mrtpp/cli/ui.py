@@ -1,5 +1,5 @@
 """What every command shares: the two consoles (notes on stderr, results on stdout), progress bars, tables,
-the :class:`mrtpp.bench.study.StudyUi` of the command line, and the help text of ``--best-known``."""
+the :class:`mrtpp.bench.study.StudyUi` of the command line, and the help text and default of ``--best-known``."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 console = Console(stderr=True, soft_wrap=True)
 BK_HELP = ("The best-known registry every results folder shares: read for the gaps, offered this store's "
-           "best-knowns (default: $MRTPP_BEST_KNOWN, else results/best-known.json under the current folder).")
+           "best-knowns.")
+BK_DEFAULT = "$MRTPP_BEST_KNOWN, else results/best-known.json under the current folder"
 out = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160)
 
 

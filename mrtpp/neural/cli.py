@@ -6,12 +6,12 @@ from pathlib import Path
 
 import typer
 
-neural_astar_app = typer.Typer(no_args_is_help=True, help="Neural A* weights: convert a checkpoint, train.")
+from mrtpp.cli.app import neural_astar_app
 
 
 @neural_astar_app.command("convert")
 def convert(
-    checkpoint: Path = typer.Argument(..., metavar="CKPT", help="PyTorch (Lightning) checkpoint of the "
+    checkpoint: Path = typer.Argument(..., metavar="FILE", help="PyTorch (Lightning) checkpoint of the "
                                       "authors' CNN encoder, e.g. mazes_032_moore_c8.ckpt."),
     out_file: Path = typer.Option(..., "--out", help="Weights archive to write (.npz)."),
 ) -> None:
@@ -25,7 +25,8 @@ def convert(
 @neural_astar_app.command("train")
 def train(
     out_file: Path = typer.Option(..., "--out", help="Weights archive to write (.npz)."),
-    maps: str = typer.Option("small,medium,large", "--maps", help="Built-in maps (or map files) to crop."),
+    maps: str = typer.Option("small,medium,large", "--maps", metavar="NAMES", help="Built-in maps (or map files) "
+                             "to crop, comma-separated."),
     samples: int = typer.Option(800, "--samples", help="Training crops (each with its own start and goal)."),
     validation: int = typer.Option(100, "--validation", help="Validation crops."),
     epochs: int = typer.Option(50, "--epochs", help="Passes over the training crops."),
@@ -33,8 +34,8 @@ def train(
     learning_rate: float = typer.Option(0.001, "--lr", help="RMSprop learning rate."),
     crop: int = typer.Option(32, "--crop", help="Crop side in cells."),
     seed: int = typer.Option(1234, "--seed", help="Seed of the crops and of the initial weights."),
-    init: str = typer.Option("", "--init", help="Start from these weights ('authors', 'mrtpp' or a file); "
-                             "default: random initial weights."),
+    init: str = typer.Option("", "--init", metavar="NAME|FILE", show_default="random initial weights",
+                             help="Start from these weights ('authors', 'mrtpp' or a file)."),
 ) -> None:
     """Train the encoder on crops of our maps, supervised by shortest paths (needs the neural extra)."""
     from baselines.paths.neural_astar_train import TrainingConfig, train_encoder
@@ -52,10 +53,11 @@ def train(
 
 @neural_astar_app.command("evaluate")
 def evaluate(
-    weights: str = typer.Option("authors,mrtpp", "--weights", help="Comma-separated weights: authors, mrtpp "
-                                "or archive files."),
-    maps: str = typer.Option("small,medium,large", "--maps", help="Built-in maps (or map files) to crop."),
-    count: int = typer.Option(100, "--crops", help="Crops to evaluate on."),
+    weights: str = typer.Option("authors,mrtpp", "--weights", metavar="NAMES", help="Comma-separated weights: "
+                                "authors, mrtpp or archive files."),
+    maps: str = typer.Option("small,medium,large", "--maps", metavar="NAMES", help="Built-in maps (or map files) "
+                             "to crop, comma-separated."),
+    count: int = typer.Option(100, "--queries", help="Crops to evaluate on, one start/goal pair each."),
     samples: int = typer.Option(800, "--samples", help="Training crops drawn first (as `train` does)."),
     crop: int = typer.Option(32, "--crop", help="Crop side in cells."),
     seed: int = typer.Option(1234, "--seed", help="Seed of the crops (as `train`)."),
@@ -74,14 +76,16 @@ def evaluate(
 @neural_astar_app.command("timing")
 def timing(
     env: str = typer.Option(..., "--env", help="A map of mrtpp/scenarios/paths.toml (small, medium, large)."),
-    map_spec: str = typer.Option("", "--map", help="Another map for that env (default: the scenario's)."),
+    map_spec: str = typer.Option("", "--map", metavar="NAME|FILE", show_default="the scenario's",
+                                 help="Another map for that env."),
     queries: int = typer.Option(100, "--queries", help="Seeded start/goal pairs (the first of Fig. 3's)."),
     full_repeats: int = typer.Option(3, "--full-repeats", help="Whole-grid encodings to time."),
-    weights: str = typer.Option("authors", "--weights", help="authors, mrtpp or an archive file."),
+    weights: str = typer.Option("authors", "--weights", metavar="NAME|FILE", help="authors, mrtpp or an archive "
+                                "file."),
 ) -> None:
     """Where a Neural A* query's time goes: encoder windows, search + smoothing, and the whole-grid encoder.
 
-    The pairs are the first ``queries`` of the Fig. 3 experiment's (same seed); the grid settings are
+    The pairs are the first --queries of the Fig. 3 experiment's (same seed); the grid settings are
     the scenario's. Also prints the mean path length and expansions, to compare weights on those pairs.
     """
     import statistics

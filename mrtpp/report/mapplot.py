@@ -69,7 +69,8 @@ def plot_map(pmap: PolygonMap, ax: Axes, robot_radius_m: float = 2.5) -> None:
 
 
 def write_map_png(map_spec: str, out_png: str | Path, robot_radius_m: float | None = None) -> Path:
-    """``mrtpp maps show``: one map (built-in name or file) drawn by :func:`plot_map` to ``out_png``.
+    """``mrtpp maps show``: one map (built-in name or file) drawn by :func:`plot_map` to ``out_png`` (its
+    folder made if needed).
 
     ``robot_radius_m`` sizes the collision polygons; ``None`` is the built-in map's own radius (2.5 m
     for a map file).
@@ -78,9 +79,11 @@ def write_map_png(map_spec: str, out_png: str | Path, robot_radius_m: float | No
     radius_m = robot_radius_m if robot_radius_m is not None else ROBOT_RADIUS_M.get(map_spec, 2.5)
     fig, ax = plt.subplots(figsize=(9, 6))
     plot_map(pmap, ax, robot_radius_m=radius_m)
+    out_png = Path(out_png)
+    out_png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_png, dpi=150, bbox_inches="tight")
     plt.close(fig)
-    return Path(out_png)
+    return out_png
 
 
 def _title(label: str, pmap: PolygonMap) -> str:

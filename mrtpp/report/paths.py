@@ -28,7 +28,7 @@ def report_footer(config: PathsConfig, tests: int, results_dir: str | os.PathLik
             found[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             continue
-    return ["", f"Command: `mrtpp reproduce paths --tests {tests} {maps} --results {results_dir}`.", "",
+    return ["", f"Command: `mrtpp reproduce paths --queries {tests} {maps} --results {results_dir}`.", "",
             f"Machine: {host['processor']}, {host['cpus']} cores ({host['system']} {host['machine']}); load "
             f"average when this report was written (1, 5, 15 min): {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f} "
             "(a load above the core count means the timed queries shared the cores with other work).", "",

@@ -1,4 +1,4 @@
-"""The ``anytime`` study: quality against time of the anytime baselines (``mrtpp/scenarios/anytime.toml``).
+"""The ``anytime`` study: quality against time of the anytime solvers (``mrtpp/scenarios/anytime.toml``).
 
 Its cells are every (instance, solver, budget, seed) solve of :func:`mrtpp.bench.anytime.run_anytime`;
 its records are in the results store (:mod:`mrtpp.bench.records`).
@@ -7,17 +7,19 @@ its records are in the results store (:mod:`mrtpp.bench.records`).
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from mrtpp.bench.anytime import load_anytime, run_anytime, solve_records, solver_entries
 from mrtpp.bench.executors import check_workers
 from mrtpp.bench.store import ResultsStore
-from mrtpp.bench.study import ReproduceOptions, StudyUi
+from mrtpp.bench.study import ReproduceOptions, StudyUi, check_solvers
 from mrtpp.studies import study_store
 
 
 class AnytimeStudy:
     kind = "anytime"
+    options = frozenset({"solvers", "workers"})
 
     def __init__(self, path: Path, data: dict) -> None:
         self.path = path
@@ -31,13 +33,18 @@ class AnytimeStudy:
 
     def reproduce(self, options: ReproduceOptions, ui: StudyUi) -> int:
         check_workers(options.workers)
+        config = self.config
+        if options.solvers:
+            check_solvers(options.solvers, config.anytime + config.beside, self.name)
+            config = replace(config, anytime=tuple(n for n in config.anytime if n in options.solvers),
+                             beside=tuple(n for n in config.beside if n in options.solvers))
         results_dir = options.folder(self.path.stem)
 
         def note(text: str) -> None:
             ui.note(f"[{time.strftime('%H:%M:%S')}] {text}")
 
         with study_store(self, options) as store:
-            run_anytime(self.config, store.study_records(self.name), workers=options.workers or 1,
+            run_anytime(config, store.study_records(self.name), workers=options.workers or 1,
                         cache_dir=results_dir / "cache", note=note)
             written = self.report(store, results_dir, ui)
         ui.say("wrote " + ", ".join(str(path) for path in written))
@@ -45,9 +52,11 @@ class AnytimeStudy:
 
     def report(self, store: ResultsStore, results_dir: Path, ui: StudyUi) -> list[Path]:
         """``anytime.csv``, ``anytime.md`` and ``anytime.png`` from the stored records."""
+        from mrtpp.best_known import reference_lengths, registry_published, registry_with
         from mrtpp.report.anytime import write_anytime
 
         info = store.studies()[self.name]
         records = store.study_records(self.name)
         provenance = records.find(kind="provenance", study="anytime") or {}
-        return write_anytime(results_dir, solve_records(records, self.config), provenance, info.command)
+        references = reference_lengths(registry_with({}), registry_published())
+        return write_anytime(results_dir, solve_records(records, self.config), provenance, info.command, references)

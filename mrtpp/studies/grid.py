@@ -10,7 +10,7 @@ from pathlib import Path
 
 from mrtpp.bench.config import BenchConfig, load_config, validate_grid, with_overrides
 from mrtpp.bench.executors import TIMING_WORKERS, check_workers, make_executor
-from mrtpp.bench.study import ReproduceOptions, StudyUi
+from mrtpp.bench.study import ReproduceOptions, StudyUi, check_solvers
 
 
 def executor_for(ui: StudyUi, workers: int | None, scheduler: str | None, timing: bool = True):
@@ -23,13 +23,15 @@ def executor_for(ui: StudyUi, workers: int | None, scheduler: str | None, timing
 
 def run_grid_study(config: BenchConfig, defaults: BenchConfig, results_dir: Path, ui: StudyUi,
                    workers: int | None, scheduler: str | None, retry_failed: bool = False,
-                   retry_shared: bool = False, best_known_file: Path | None = None) -> int:
+                   retry_shared: bool = False, best_known_file: Path | None = None,
+                   matrix_workers: int | None = None) -> int:
     """Run a grid with progress bars, store rows, rebuild its report, show the end table and summary.
 
-    Everything is validated before the store is opened, so a command that ends with exit 2 writes
-    nothing; the grid is stored under :func:`mrtpp.bench.config.grid_name` (its own tables when its
-    settings differ from the scenario file ``defaults``). Returns the exit code: 130 when interrupted,
-    1 when a solve crashed, else 0.
+    ``workers`` solves run at a time (``None``: one), the cost matrices are built by ``matrix_workers``
+    processes (``None``: every core). Everything is validated before the store is opened, so a command
+    that ends with exit 2 writes nothing; the grid is stored under :func:`mrtpp.bench.config.grid_name`
+    (its own tables when its settings differ from the scenario file ``defaults``). Returns the exit
+    code: 130 when interrupted, 1 when a solve crashed, else 0.
     """
     from mrtpp.bench.published import grid_published
     from mrtpp.bench.runner import claimed_grid, run_grid, termination_as_interrupt
@@ -37,11 +39,12 @@ def run_grid_study(config: BenchConfig, defaults: BenchConfig, results_dir: Path
     from mrtpp.report.summary import finish_grid
 
     validate_grid(config)
+    check_workers(matrix_workers, "--matrix-workers")
     published = grid_published(config)
     if published:
         offer_to_registry({}, best_known_file, published)
         ui.note(f"{len(published)} published value(s) offered to {registry_path(best_known_file)}")
-    executor, workers = executor_for(ui, workers, scheduler)
+    executor, cores = executor_for(ui, workers, scheduler)
     with claimed_grid(config, defaults, results_dir) as (name, store):
         if name != config.name:
             ui.note(f"grid '{name}': settings differ from the scenario's defaults, so it has tables of its own")
@@ -63,7 +66,8 @@ def run_grid_study(config: BenchConfig, defaults: BenchConfig, results_dir: Path
 
             try:
                 with termination_as_interrupt():
-                    run = run_grid(config, results_dir, executor, workers=workers, redo_failed=retry_failed,
+                    run = run_grid(config, results_dir, executor, workers=matrix_workers or cores,
+                                   redo_failed=retry_failed,
                                    redo_shared=retry_shared, store=store, on_matrix=on_matrix, on_start=on_start,
                                    on_row=on_row)
             except KeyboardInterrupt:
@@ -82,6 +86,8 @@ class GridStudy:
     """A benchmark grid read from its scenario file."""
 
     kind = "grid"
+    options = frozenset({"trials", "time_limit_s", "budget_s", "solvers", "workers", "matrix_workers", "scheduler",
+                         "retry_failed", "retry_shared", "best_known_file"})
 
     def __init__(self, path: Path, data: dict) -> None:
         self.path = path
@@ -96,11 +102,12 @@ class GridStudy:
         from mrtpp.bench.store import FAILED_STATUSES, ResultsStore
 
         config, note = with_overrides(self.defaults, trials=options.trials, time_limit_s=options.time_limit_s,
-                                      budget_s=options.budget_s)
+                                      budget_s=options.budget_s, solvers=self.solvers(options.solvers))
         if note:
             ui.note(note)
         validate_grid(config)
         check_workers(options.workers)
+        check_workers(options.matrix_workers, "--matrix-workers")
         rows = []
         results_dir = options.folder(self.path.stem)
         if (results_dir / "runs.sqlite").exists():
@@ -116,7 +123,17 @@ class GridStudy:
                 f"(worst case, every run to its {config.time_limit_s:g} s limit: {worst_s / parallel / 3600:.1f} h)"
                 f" on {where}, plus cost-matrix building")
         return run_grid_study(config, self.defaults, results_dir, ui, workers, options.scheduler,
-                              options.retry_failed, options.retry_shared, options.best_known_file)
+                              options.retry_failed, options.retry_shared, options.best_known_file,
+                              matrix_workers=options.matrix_workers)
+
+    def solvers(self, names: tuple[str, ...]):
+        """The scenario's ``[[solvers]]`` entries that ``--solvers`` names (by label or name), in the
+        scenario's order; ``None`` (keep them all) when it names none."""
+        if not names:
+            return None
+        entries = self.defaults.solvers
+        check_solvers(names, [key for entry in entries for key in (entry.label, entry.name)], self.path.stem)
+        return tuple(entry for entry in entries if entry.label in names or entry.name in names)
 
     def report(self, store, results_dir: Path, ui: StudyUi) -> list[Path]:
         """Every grid of the store rebuilt with the registry's best-knowns and published values (as

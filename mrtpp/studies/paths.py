@@ -13,18 +13,19 @@ from mrtpp.studies import study_store
 
 
 def map_overrides(maps) -> dict[str, str]:
-    """``--map ENV=MAP`` options as ``{env: map spec}``."""
+    """``--map ENV=FILE`` options as ``{env: map spec}`` (a built-in map's name is a map too)."""
     overrides = {}
     for item in maps:
         env, sep, spec = item.partition("=")
         if not sep or not env or not spec:
-            raise InputError(f"--map '{item}': expected ENV=MAP, e.g. large=path/to/map.json")
+            raise InputError(f"--map '{item}': expected ENV=FILE, e.g. large=path/to/map.json")
         overrides[env] = spec
     return overrides
 
 
 class PathsStudy:
     kind = "paths"
+    options = frozenset({"queries", "maps"})
 
     def __init__(self, path: Path, data: dict) -> None:
         self.path = path
@@ -39,6 +40,8 @@ class PathsStudy:
         """Exit code 1 if a returned path collided."""
         from mrtpp.report.paths import write_paths_report
 
+        if options.queries is not None and options.queries < 1:
+            raise InputError(f"--queries {options.queries}: needs at least one start/goal pair")
         config = load_paths_config(self.path, map_overrides=map_overrides(options.maps))
         results_dir = options.folder(self.path.stem)
         with ui.progress() as bar:
@@ -50,7 +53,7 @@ class PathsStudy:
                 bar.update(tasks[label], completed=done, total=total)
 
             with study_store(self, options) as store:
-                table = run_paths_experiment(config, results_dir, tests=options.tests, progress=progress,
+                table = run_paths_experiment(config, results_dir, tests=options.queries, progress=progress,
                                              records=store.study_records(self.name))
         write_paths_report(table, results_dir, config)
         ui.say(paths_markdown(table))

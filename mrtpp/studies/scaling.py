@@ -3,18 +3,21 @@ with the OVS-vs-exact comparison on Table I; its records are in the results stor
 
 from __future__ import annotations
 
+import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from mrtpp.bench.executors import check_workers
 from mrtpp.bench.scaling import compare_on_table1, run_scaling, scaling_config, solve_records
 from mrtpp.bench.store import ResultsStore
-from mrtpp.bench.study import ReproduceOptions, StudyUi
+from mrtpp.bench.study import ReproduceOptions, StudyUi, check_solvers
 from mrtpp.studies import study_store
 
 
 class ScalingStudy:
     kind = "scaling"
+    options = frozenset({"time_limit_s", "budget_s", "solvers", "matrix_workers", "scheduler"})
 
     def __init__(self, path: Path, data: dict) -> None:
         self.path = path
@@ -27,9 +30,13 @@ class ScalingStudy:
                 for entry in self.config.solvers]
 
     def reproduce(self, options: ReproduceOptions, ui: StudyUi) -> int:
-        check_workers(options.workers)
+        check_workers(options.matrix_workers, "--matrix-workers")
         config = scaling_config(options.time_limit_s, options.budget_s, path=self.path)
-        workers = options.workers or 1
+        if options.solvers:
+            check_solvers(options.solvers, [key for e in config.solvers for key in (e.label, e.name)], self.name)
+            config = replace(config, solvers=tuple(e for e in config.solvers
+                                                   if e.label in options.solvers or e.name in options.solvers))
+        workers = options.matrix_workers or os.cpu_count() or 1
         results_dir = options.folder(self.path.stem)
         cache_dir = results_dir / "cache"
         ui.note(f"scaling: {', '.join(g for group in config.groups for g in group.instances)}; solvers "
