@@ -32,6 +32,22 @@ NO_CONVERGENCE = "no convergence"
 share of the time limit): the benchmark scores the run as a timeout, the paper's rule for a run that does
 not finish (:func:`mrtpp.bench.runner.make_row`)."""
 
+BUDGET_TOLERANCE = 0.02
+"""An anytime solve may answer up to this share past its search budget ``budget_s`` (the 2% budget rule), and
+never less than :data:`BUDGET_SLACK_MIN_S`; a later answer is scored a timeout
+(:func:`mrtpp.bench.runner.make_row`), with the solver's ``info["budget_note"]`` (one line: what took the
+time, e.g. building its model) when it gives one."""
+
+BUDGET_SLACK_MIN_S = 0.1
+"""The least overrun the budget rule allows, in seconds: on a loaded machine OR-Tools alone overruns its own
+time limit by up to 80 ms, and process scheduling adds to it."""
+
+
+def over_budget(solve_time_s: float, budget_s: float | None) -> bool:
+    """Whether a solve that took ``solve_time_s`` broke the budget rule for ``budget_s`` (``None``: no budget)."""
+    return budget_s is not None and solve_time_s > budget_s + max(BUDGET_TOLERANCE * budget_s, BUDGET_SLACK_MIN_S)
+
+
 COMPAT_MODES = ("default", "reference")
 """The values of a ``compat`` setting: the method done right, or the released code's behaviour."""
 

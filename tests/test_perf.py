@@ -248,3 +248,22 @@ def test_the_command_refuses_a_baseline_of_the_old_timed_format_in_one_line(tmp_
                      "perf-baseline.json: expected format 'mrtpp-perf-baseline/1'")
     assert_bad_input(mrtpp("perf", "--against", "no-such-revision", "--out", tmp_path / "perf.json"),
                      "revision 'no-such-revision' is not in the history")
+
+
+def test_a_workloads_file_of_the_driver_runs_in_every_tree(tmp_path):
+    log = tmp_path / "order.log"
+    trees = {TESTED: _tree(tmp_path / "new", "new", 0.0, log), BASELINE: _tree(tmp_path / "old", "old", 0.0, log)}
+    driver = tmp_path / "driver.py"
+    driver.write_text(textwrap.dedent(_FAKE_WORKLOADS).format(log=str(log), tag="driver", delay_s=0.0, figure=3.0,
+                                                              broken=False))
+    measured = measure(trees, quick=True, workloads_file=driver)
+    assert set(log.read_text().split()) == {"driver"}  # neither tree's own workloads ran
+    assert measured.samples["sleep"].quality == {TESTED: {"sleep_figure": 3.0}, BASELINE: {"sleep_figure": 3.0}}
+
+
+def test_the_large_workloads_are_the_auction_lrca_and_exact_matrices_past_the_papers_sizes():
+    from mrtpp.perf import large
+
+    names = [load.name for load in large.workloads()]
+    assert names == ["exact_matrix_T2000R200", "exact_matrix_T5000R500", "auction_T1000R100", "auction_T2000R200",
+                     "auction_T5000R500", "lrca_T5000R500"]

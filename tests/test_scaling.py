@@ -35,7 +35,8 @@ def study(tmp_path_factory):
 
 def test_scenario_lists_the_sizes_and_the_solvers():
     config = scaling_config()
-    assert config.groups[0].instances == ("T100R10", "T200R20", "T500R50", "T1000R100", "T2000R200", "T5000R500")
+    assert config.groups[0].instances == ("T100R10", "T200R20", "T500R50", "T1000R100", "T2000R200", "T5000R500",
+                                          "T10000R1000")
     names = {e.name for e in config.solvers}
     assert {"auction", "auction-ls", "lrca", "cbba-warped", "lkh3-minmax", "ortools-minmax"} <= names
     assert (config.max_tasks, config.max_distance_m) == (15, 15000.0)
@@ -108,6 +109,26 @@ def test_outputs_have_the_table_columns_and_gaps(study):
     ok = table[table["status"] == "ok"]
     assert (ok["gap_pct_mean"] >= -1e-9).all() and (ok["gap_best_known_pct_mean"] >= -1e-9).all()
     assert (ok.groupby("instance")["gap_best_known_pct_mean"].min().abs() < 1e-9).all()
+
+
+def test_past_the_ovs_size_only_exact_matrices_are_built_and_solved(tmp_path, monkeypatch):
+    import mrtpp.bench.scaling as scaling
+
+    monkeypatch.setattr(scaling, "OVS_MAX_TASKS", 10)
+    config = replace(load_config("scaling"), groups=(Group("", ("T10R2", "T16R3")),), time_limit_s=60.0,
+                     solvers=(SolverEntry("auction", "auction"),))
+    assert scaling.size_config(config, "T10R2").planner == "ovs"
+    assert scaling.size_config(config, "T16R3").planner == "exact"
+    with ResultsStore(tmp_path) as store:
+        records = store.study_records("scaling")
+        run_scaling(config, records, workers=1, cache_dir=tmp_path / "cache")
+        builds = sorted((r["instance"], r["planner"]) for r in records.items if r["kind"] == "matrix")
+        assert builds == [("T10R2", "exact"), ("T10R2", "ovs"), ("T16R3", "exact")]
+        solves = {(r["instance"], r["matrices"]) for r in solve_records(records, "scaling", config)}
+        assert solves == {("T10R2", "ovs"), ("T10R2", "exact"), ("T16R3", "exact")}
+        problems = {r["instance"]: r for r in records.items if r["kind"] == "problem"}
+        assert problems["T16R3"]["matrices"] == "exact"
+        assert all(r["problem_peak_rss_mb"] > 0 and r["coordinator_rss_mb"] > 0 for r in problems.values())
 
 
 def test_growth_exponent_recovers_a_power_law():

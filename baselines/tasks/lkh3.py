@@ -63,7 +63,10 @@ robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`
 
   It stops at the budget ``budget_s`` (wall time from the start of ``solve``, LKH-3's start-up excluded:
   the child process is started by ``warm_up``) or when the best route is within ``tolerance_m`` of the
-  lower bound, and returns the best feasible solution (the greedy tour's routes if none was).
+  lower bound, and returns the best feasible solution (the greedy tour's routes if none was). Should the
+  set-up alone (the bound, the problem text, the two starts) outlast the budget, as at thousands of tasks,
+  it returns the best start at once with a one-line ``budget_note``; the bound is the harness's, computed
+  with the problem (:func:`mrtpp.bounds.lower_bounds`), when the solve runs under the benchmark harness.
 
 ``SEED`` is ``seed + 1`` (LKH reads 0 as "seed from the clock", which is what the released code ran);
 the k-th min-max run uses ``seed + 1 + k``.
@@ -398,6 +401,12 @@ class LKH3Solver(TaskSolverBase):
         greedy = starts[min(feasible)[1]] if feasible else starts[0]
         best, high = (greedy, min(feasible)[0]) if feasible else (None, math.inf)
         start = greedy
+        if deadline.expired():  # the set-up alone took the budget (thousands of tasks): say so, keep the start
+            note = f"set-up (bound, problem text, starts) took {deadline.elapsed_s():.1f} s of the search time"
+            return Solution(greedy.routes, {**info, "lkh_calls": 0, "improving_runs": 0, "feasible_found": False,
+                                            "stopped_by": f"{deadline.reason} (during set-up)", "budget_note": note,
+                                            "wrong_returns": greedy.wrong_returns,
+                                            "unattached_tasks": greedy.unattached})
         share = 0.5  # of the gap between the best largest route and the lower bound: the next step
         run_s = max(s.min_run_s, s.run_share * (deadline.stop_at - deadline.start))
         pace = 1.0  # wall seconds per second of TIME_LIMIT, as the last run went
@@ -413,6 +422,10 @@ class LKH3Solver(TaskSolverBase):
             target = high - max(share * (high - bound), s.tolerance_m) if math.isfinite(high) else math.inf
             graph = adcvrp_graph(problem, np.minimum(limit_m, target), s.own_depot, scale_m=limit_m)
             text = head + "EDGE_WEIGHT_SECTION\n" + " ".join(map(str, graph.weights[0].tolist())) + "\n" + tail
+            left_s = deadline.remaining_s()  # printing the weights takes seconds at thousands of tasks
+            if left_s <= 0.0:
+                stopped_by = deadline.reason
+                break
             limit_s = max(0.01, min(run_s, left_s / pace))
             begun = time.perf_counter()
             try:

@@ -37,6 +37,8 @@ route sizes.
   :func:`~baselines.tasks.balanced_insertion.balanced_insertion`, read in with
   ``ReadAssignmentFromRoutes``; GUIDED_LOCAL_SEARCH follows; the search budget ``budget_s`` is wall
   time from the start of ``solve``, model building included (the search gets what is left of it).
+  Should building the model outlast the budget (thousands of tasks and robots), the start is returned at
+  once with a one-line ``budget_note`` instead of a search.
 
   Measured on T200R20-s1-exact at a 10 s budget (lower bound 12033 m; this 2-core machine, load 5 to 8
   from other jobs): PATH_CHEAPEST_ARC with the span alone 14028 m (the search had not finished its
@@ -204,13 +206,20 @@ class ORToolsSolver(TaskSolverBase):
         search.ls_operator_min_neighbors = s.min_neighbors
         if s.solution_limit is not None:
             search.solution_limit = s.solution_limit
-        start = None
+        start = start_routes = None
         if s.first_solution == "BALANCED_INSERTION":
             search.time_limit.FromMilliseconds(max(1, int(1000 * deadline.remaining_s())))
             routing.CloseModelWithParameters(search)
+            start_routes = balanced_insertion(problem)
             # None when the routes break the model (a task placed over its robot's limit): OR-Tools builds its own
             start = routing.ReadAssignmentFromRoutes(
-                [[manager.NodeToIndex(task) for task in route] for route in balanced_insertion(problem)], True)
+                [[manager.NodeToIndex(task) for task in route] for route in start_routes], True)
+            if start is not None and deadline.expired():  # building the model took the budget: keep the start
+                return Solution([list(route) for route in start_routes], {
+                    "backend": BACKEND, "status": "model building", "search_s": 0.0, "start_read": True,
+                    "stopped_by": f"{deadline.reason} (during model building)",
+                    "budget_note": f"building the model took {deadline.elapsed_s():.1f} s of the search time",
+                    "seed": seed, "seed_used": False, **self.params})
         else:
             search.first_solution_strategy = getattr(routing_enums_pb2.FirstSolutionStrategy, s.first_solution)
         search_s = max(0.001, deadline.remaining_s() - READ_BACK_S)

@@ -31,7 +31,7 @@ from mrtpp.problem import Problem, Solution, evaluate
 from mrtpp.provenance import machine, versions
 from mrtpp.families import PAPER_FAMILY, draw_family, family_seed
 from mrtpp.scenario import derive_seed, draw_instance
-from mrtpp.solver import NO_CONVERGENCE
+from mrtpp.solver import NO_CONVERGENCE, over_budget
 
 @dataclass(frozen=True, kw_only=True)
 class Job:
@@ -118,7 +118,7 @@ def pending_jobs(
             f"{spec}-t{trial}", instance.robots, instance.tasks, matrices.C_rt, matrices.C_t, matrices.C_tr,
             max_tasks=max_tasks, max_distance=max_distance, discount=config.discount,
             distance_unit=config.distance_unit_m, map=pmap.name)
-        bound = lower_bound_m(problem)
+        bound = lower_bound_m(problem, threads=workers)
         digest = problem_digest(problem)
         label = f"{pmap.name}:{config.planner}:{problem.name}"
         for cell in missing:
@@ -148,7 +148,8 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> RunRow:
     ``max_tasks`` or ``max_distance``, limits the paper treats as soft); one that leaves tasks out or
     repeats them has no comparable length and is scored with the penalty distance, like a failure.
     A solve whose measured time exceeds the limit is a timeout (the paper's rule), whatever the kill at
-    the limit plus grace did; so is one that answered with ``info["status"] ==``
+    the limit plus grace did; so is an anytime solve that answered past its search budget beyond the
+    budget rule (:func:`~mrtpp.solver.over_budget`: 2%, at least 0.1 s), and one that answered with ``info["status"] ==``
     :data:`~mrtpp.solver.NO_CONVERGENCE` (it stopped early only because it could never finish, e.g. CBBA
     whose rounds repeat). Their routes and measured time are kept for inspection, not scored.
     """
@@ -163,11 +164,19 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> RunRow:
         "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
     row["concurrent_solves"] = outcome.concurrent_solves
-    unconverged = outcome.status == "returned" and outcome.info.get("status") == NO_CONVERGENCE
-    if outcome.status == "returned" and (outcome.solve_time_s > config.time_limit_s or unconverged):
-        error = (f"stopped without converging ({outcome.info.get('stopped_by')}) after {outcome.solve_time_s:.4g} s"
-                 if unconverged else
-                 f"answered after {outcome.solve_time_s:.4g} s, over the {config.time_limit_s:g} s limit")
+    returned = outcome.status == "returned"
+    unconverged = returned and outcome.info.get("status") == NO_CONVERGENCE
+    budget_s = job.settings.get("budget_s")
+    late = returned and over_budget(outcome.solve_time_s, budget_s)
+    if returned and (outcome.solve_time_s > config.time_limit_s or unconverged or late):
+        if unconverged:
+            error = f"stopped without converging ({outcome.info.get('stopped_by')}) after {outcome.solve_time_s:.4g} s"
+        elif outcome.solve_time_s > config.time_limit_s:
+            error = f"answered after {outcome.solve_time_s:.4g} s, over the {config.time_limit_s:g} s limit"
+        else:
+            note = outcome.info.get("budget_note")
+            error = (f"answered after {outcome.solve_time_s:.4g} s, over its {budget_s:g} s search budget"
+                     + (f" ({note})" if note else ""))
         row.update(status="timeout", solve_time_s=config.time_limit_s, routes=outcome.routes, violations=[],
                    max_distance_m=config.penalty_m, total_distance_m=None, error=error,
                    info={**outcome.info, "measured_solve_time_s": outcome.solve_time_s})

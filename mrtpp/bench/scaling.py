@@ -1,8 +1,9 @@
 """The scaling study: how far each method goes past the paper's sizes, and what it costs.
 
-For every size of ``mrtpp/scenarios/scaling.toml`` (T100R10 to T5000R500 on the large map, one draw each):
+For every size of ``mrtpp/scenarios/scaling.toml`` (T100R10 to T10000R1000 on the large map, one draw each):
 
-* the cost matrices are built once with each of :data:`MATRIX_PLANNERS`, each build in a fresh
+* the cost matrices are built once with each of :data:`MATRIX_PLANNERS` (past :data:`OVS_MAX_TASKS` tasks
+  with the exact planner only, on whose matrices every solver then solves), each build in a fresh
   (spawned) process that does nothing else, so its peak resident memory is the builder's; the build
   time is :attr:`mrtpp.costs.CostMatrices.build_time_s` (the planner's construction excluded, as in
   every benchmark row), the wall time includes it;
@@ -15,6 +16,9 @@ For every size of ``mrtpp/scenarios/scaling.toml`` (T100R10 to T5000R500 on the 
 * the OVS-vs-exact comparison (:data:`COMPARE_SOLVERS`): the same solver also solves the problem built
   on the exact matrices, and both plans are evaluated on the exact lengths, the true travel distance.
   :func:`compare_on_table1` does the same on the Table I trial-0 draws.
+
+* peak resident memory per stage: the matrix build's process, the coordinator while it builds the
+  problem and its lower bound (its peak started afresh), each solver's process.
 
 Every record goes to the results store as soon as it exists (:class:`mrtpp.bench.records.StudyRecords`);
 a rerun skips what is recorded with the same settings, so the study can be stopped and resumed.
@@ -45,6 +49,9 @@ from mrtpp.scenario import derive_seed, draw_instance, parse_spec
 
 MATRIX_PLANNERS = ("ovs", "exact")
 """Every size's matrices are built and timed with both: the paper's planner and the optimum."""
+OVS_MAX_TASKS = 5000
+"""Past this many tasks only the exact matrices are built, and every solver solves on them: OVS took 1121 s
+on two processes at T5000R500 and would take about 75 min at T10000R1000 (the exact builder: seconds)."""
 COMPARE_SOLVERS = ("auction", "cbba-warped")
 """Solvers run on both matrices: the proposed method and a consensus method that plans differently (the
 converging CBBA: the paper profile's cycling would compare two timeouts)."""
@@ -186,27 +193,44 @@ def run_scaling(config: BenchConfig, records: StudyRecords, *, workers: int, cac
                      "workers": workers, "time_limit_s": config.time_limit_s, "budget_s": config.budget_s})
     pmap = load_map(config.map)
     stopped: dict[str, str] = {}
-    hashes = {entry.label: config.config_hash(entry) for entry in config.solvers}
     for spec in (spec for group in config.groups for spec in group.instances):
         instance = draw_instance(pmap, spec, derive_seed(pmap.name, spec, 0), robot_radius_m=config.robot_radius_m)
-        for planner in MATRIX_PLANNERS:
+        size = size_config(config, spec)
+        for planner in MATRIX_PLANNERS if size.planner == config.planner else (size.planner,):
             if records.find(kind="matrix", instance=spec, planner=planner) is None:
                 note(f"{spec}: {planner} matrices")
                 built = measure_build(config, instance, planner, workers=workers, cache_dir=cache_dir,
                                       scheduler=scheduler)
                 records.add({"kind": "matrix", "instance": spec, "planner": planner, "tasks": len(instance.tasks),
                              "robots": len(instance.robots), "workers": workers, **built})
-        size = replace(config, groups=(Group("", (spec,)),), trials=1)
+        _reset_peak()
+        inherited_mb = _status_mb("VmRSS")
         begin = time.perf_counter()
         jobs = pending_jobs(size, set(), cache_dir=cache_dir, workers=workers)
         if records.find(kind="problem", instance=spec) is None:
             records.add({"kind": "problem", "instance": spec, "lower_bound_m": jobs[0].lower_bound_m,
-                         "problem_time_s": time.perf_counter() - begin})
-        exact = exact_problem(jobs[0].problem, build_cost_matrices(
+                         "problem_time_s": time.perf_counter() - begin, "matrices": size.planner,
+                         "coordinator_rss_mb": inherited_mb, "problem_peak_rss_mb": _status_mb("VmHWM")})
+        exact = jobs[0].problem if size.planner == "exact" else exact_problem(jobs[0].problem, build_cost_matrices(
             pmap, instance, "exact", robot_radius_m=config.robot_radius_m, workers=workers, cache_dir=cache_dir))
         for job in jobs:
-            _one_size_solve(records, config, job, hashes[job.entry.label], stopped, exact, note)
+            _one_size_solve(records, size, job, size.config_hash(job.entry), stopped, exact, note)
         del jobs, exact
+
+
+def size_config(config: BenchConfig, spec: str) -> BenchConfig:
+    """The grid of one size: trial 0 of ``spec``, on exact matrices past :data:`OVS_MAX_TASKS` tasks."""
+    planner = config.planner if parse_spec(spec).n_tasks <= OVS_MAX_TASKS else "exact"
+    return replace(config, groups=(Group("", (spec,)),), trials=1, planner=planner)
+
+
+def _reset_peak() -> None:
+    """Start this process's ``VmHWM`` afresh (``/proc/self/clear_refs``), so the next reading is one stage's."""
+    try:
+        with open("/proc/self/clear_refs", "w") as refs:
+            refs.write("5")
+    except OSError:  # not Linux, or not allowed: the peak then spans the earlier stages too
+        pass
 
 
 def _one_size_solve(records: StudyRecords, config: BenchConfig, job: Job, config_hash: str, stopped: dict[str, str],
@@ -262,7 +286,8 @@ def compare_on_table1(records: StudyRecords, *, time_limit_s: float, workers: in
 
 def solve_records(records: StudyRecords, study: str, config: BenchConfig | None = None) -> list[dict]:
     """The solve and skipped records of ``study`` (with ``config``'s settings, when given)."""
-    hashes = {config.config_hash(e) for e in config.solvers} if config is not None else None
+    hashes = None if config is None else {grid.config_hash(e) for grid in (config, replace(config, planner="exact"))
+                                          for e in config.solvers}
     return [r for r in records.items if r.get("kind") in ("solve", "skipped") and r.get("study") == study
             and (hashes is None or r.get("config_hash") in hashes)]
 

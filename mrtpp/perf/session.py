@@ -14,7 +14,7 @@ from typing import Callable
 
 import mrtpp
 from mrtpp.errors import InputError
-from mrtpp.perf import revisions
+from mrtpp.perf import large as large_workloads, revisions
 from mrtpp.perf.check import (BASELINE, DEFAULT_TOLERANCE, TESTED, Baseline, check, confirm_slowdowns,
                               result_document, save_baseline, summarise)
 from mrtpp.perf.workers import Samples, check_trees, measure
@@ -90,8 +90,12 @@ def _quality(samples: dict, label: str) -> dict[str, float]:
 
 
 def run_perf(quick: bool, *, baseline: Baseline | None = None, against: str | None = None,
-             tolerance: float = DEFAULT_TOLERANCE, progress: Callable[[str], None] | None = None) -> PerfRun:
+             tolerance: float = DEFAULT_TOLERANCE, progress: Callable[[str], None] | None = None,
+             large: bool = False) -> PerfRun:
     """Time the working tree, beside ``baseline.revision`` or ``against`` when given (not both).
+
+    ``large``: the workloads of :mod:`mrtpp.perf.large` instead of the regular ones, in every tree (not
+    with a baseline file, whose quality figures are the regular workloads').
 
     Raises
     ------
@@ -100,6 +104,10 @@ def run_perf(quick: bool, *, baseline: Baseline | None = None, against: str | No
     """
     if baseline is not None and against is not None:
         raise InputError("give --check or --against, not both")
+    if baseline is not None and large:
+        raise InputError("--large goes with --against REV or alone, not with --check (a baseline file holds "
+                         "the regular workloads' quality figures)")
+    workloads_file = Path(large_workloads.__file__) if large else None
     say = progress or (lambda text: None)
     revision = baseline.revision if baseline is not None else against
     if baseline is not None:
@@ -120,7 +128,7 @@ def run_perf(quick: bool, *, baseline: Baseline | None = None, against: str | No
                               "code_committed": revisions.code_is_committed(tested_root)},
                      BASELINE: {"revision": commit, "path": str(trees[BASELINE])}}
     check_trees(trees)
-    measured = measure(trees, quick, progress=say)
+    measured = measure(trees, quick, progress=say, workloads_file=workloads_file)
     samples = measured.samples
     quality = _quality(samples, TESTED)
     provenance = {"machine": machine(), "versions": versions()}
@@ -130,7 +138,7 @@ def run_perf(quick: bool, *, baseline: Baseline | None = None, against: str | No
 
     def remeasure(names: set[str]) -> dict[str, Samples]:
         say(f"measuring again: {', '.join(sorted(names))}")
-        return measure(trees, quick, only=names, progress=say).samples
+        return measure(trees, quick, only=names, progress=say, workloads_file=workloads_file).samples
 
     metrics = confirm_slowdowns(samples, remeasure, tolerance)
     revision_quality = _quality(samples, BASELINE)

@@ -4,7 +4,8 @@ Run as a script (``python -P perf_worker.py``) with the tree under test first on
 ``mrtpp`` and ``baselines`` are imported from that tree and nothing else: the working tree, or a revision
 extracted from git (:mod:`mrtpp.perf.revisions`). The script itself uses only the standard library and
 the tree's ``workloads()`` (``mrtpp.perf.workloads``, or ``mrtpp.perf_workloads`` in revisions before the
-perf package), so one driver can time revisions older than itself.
+perf package), so one driver can time revisions older than itself; with ``$MRTPP_PERF_WORKLOADS_FILE``
+set, the ``workloads()`` of that file instead (the driver's :mod:`mrtpp.perf.large`), on the tree's code.
 
 Protocol: one JSON object per line on stdin, one answer per line on the original stdout (anything the
 workloads print goes to stderr). First the worker sends ``{"ready": ..., "package": ..., "metrics": [...]}``;
@@ -15,11 +16,16 @@ figures) and ``{"cmd": "exit"}``. An exception becomes ``{"error": "..."}`` and 
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import sys
 import time
 import traceback
+
+
+WORKLOADS_FILE_ENV = "MRTPP_PERF_WORKLOADS_FILE"
+"""When set, the path of a workloads file to load instead of the tree's own (it imports the tree's ``mrtpp``)."""
 
 
 def _isolate() -> None:
@@ -77,7 +83,13 @@ def main() -> None:
     import mrtpp
 
     root = os.path.dirname(os.path.dirname(os.path.abspath(mrtpp.__file__)))
-    if os.path.isfile(os.path.join(root, "mrtpp", "perf", "workloads.py")):
+    workloads_file = os.environ.get(WORKLOADS_FILE_ENV)
+    if workloads_file:  # the driver's own workloads (mrtpp perf --large), run on this tree's code
+        spec = importlib.util.spec_from_file_location("mrtpp_perf_driver_workloads", workloads_file)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        workloads = module.workloads
+    elif os.path.isfile(os.path.join(root, "mrtpp", "perf", "workloads.py")):
         from mrtpp.perf.workloads import workloads
     else:
         from mrtpp.perf_workloads import workloads

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Callable
 
 from mrtpp.errors import InputError
+from mrtpp.perf.worker import WORKLOADS_FILE_ENV
 
 WORKER_SCRIPT = Path(__file__).with_name("worker.py")
 _STDERR_TAIL_CHARS = 2000
@@ -30,11 +31,14 @@ class WorkerError(RuntimeError):
 class Worker:
     """One tree's worker process; ``call`` sends a request and returns its answer."""
 
-    def __init__(self, label: str, root: Path):
+    def __init__(self, label: str, root: Path, workloads_file: Path | None = None):
         self.label, self.root = label, Path(root).resolve()
         self._stderr = tempfile.TemporaryFile(mode="w+")
         path = [str(self.root)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(path))
+        env.pop(WORKLOADS_FILE_ENV, None)
+        if workloads_file is not None:
+            env[WORKLOADS_FILE_ENV] = str(Path(workloads_file).resolve())
         self._process = subprocess.Popen([sys.executable, "-P", str(WORKER_SCRIPT)], cwd=self.root, env=env,
                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr,
                                          text=True, bufsize=1)
@@ -101,12 +105,13 @@ class Measurement:
 
 
 def measure(trees: dict[str, Path], quick: bool, only: set[str] | None = None,
-            progress: Callable[[str], None] | None = None) -> Measurement:
+            progress: Callable[[str], None] | None = None, workloads_file: Path | None = None) -> Measurement:
     """Time every workload of the first tree (and of the others where they have it), interleaved.
 
     ``trees`` maps a label to a source tree; the first is the one under test, whose workloads set the
     metrics and repetition counts; a metric only another tree has is not timed (but listed in
-    :attr:`Measurement.offered`).
+    :attr:`Measurement.offered`). ``workloads_file``: every tree runs that file's workloads instead of
+    its own (:mod:`mrtpp.perf.large`).
 
     Raises
     ------
@@ -118,7 +123,7 @@ def measure(trees: dict[str, Path], quick: bool, only: set[str] | None = None,
     try:
         for label, root in trees.items():
             say(f"starting {label}")
-            workers.append(Worker(label, root))
+            workers.append(Worker(label, root, workloads_file))
         results = {}
         for name, spec in workers[0].metrics.items():
             if only is not None and name not in only:
