@@ -267,3 +267,9 @@ def test_the_large_workloads_are_the_auction_lrca_and_exact_matrices_past_the_pa
     names = [load.name for load in large.workloads()]
     assert names == ["exact_matrix_T2000R200", "exact_matrix_T5000R500", "auction_T1000R100", "auction_T2000R200",
                      "auction_T5000R500", "lrca_T5000R500"]
+
+
+def test_a_digest_quality_figure_is_compared_exactly():
+    assert check({}, {"routes_digest": "ab12"}, {"routes_digest": "ab12"}) == []
+    assert check({}, {"routes_digest": "ab13"}, {"routes_digest": "ab12"}) == [
+        "routes_digest: quality figure changed from 'ab12' to 'ab13'"]

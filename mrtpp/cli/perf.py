@@ -16,6 +16,8 @@ from mrtpp.cli.ui import console, out, print_table
 @app.command()
 def perf(
     quick: bool = typer.Option(False, "--quick", help="Fewer repetitions of the same workloads."),
+    large: bool = typer.Option(False, "--large", help="Instead of the regular workloads: the auction, LRCA and the "
+                               "exact matrices at T1000 to T5000 (minutes; alone or with --against)."),
     out_file: Path = typer.Option(Path("results/perf.json"), "--out", help="JSON file to write."),
     check_file: Optional[Path] = typer.Option(None, "--check", show_default="no check", help="Baseline file: time "
                                               "the working tree beside the revision it names; fail on regressions."),
@@ -51,12 +53,14 @@ def perf(
                 out.print(f"wrote {path}: revision {baseline.revision[:12]}, {len(baseline.quality)} quality figures")
                 return
             baseline = load_baseline(check_file) if check_file else None
-            finished = run_perf(quick, baseline=baseline, against=against, tolerance=tolerance, progress=progress)
+            finished = run_perf(quick, baseline=baseline, against=against, tolerance=tolerance, progress=progress,
+                                large=large)
     except WorkerError as err:
         print(f"perf: {err}", file=sys.stderr)
         raise typer.Exit(1) from None
     finished.write(out_file)
-    print_table(f"mrtpp perf{' --quick' if quick else ''} ({time.perf_counter() - begin:.0f} s)", *finished.table())
+    flags = (" --quick" if quick else "") + (" --large" if large else "")
+    print_table(f"mrtpp perf{flags} ({time.perf_counter() - begin:.0f} s)", *finished.table())
     out.print(f"wrote {out_file}")
     for line in finished.notes:
         print(f"perf: {line}", file=sys.stderr)

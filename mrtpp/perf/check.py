@@ -147,6 +147,13 @@ def check(metrics: dict[str, dict], quality: dict[str, float], expected_quality:
         now = quality.get(name)
         if now is None:
             problems.append(f"{name}: quality figure missing from the working tree")
-        elif not math.isclose(now, figure, rel_tol=1e-9, abs_tol=1e-6):
+        elif not _same_figure(now, figure):
             problems.append(f"{name}: quality figure changed from {figure!r} to {now!r}")
     return problems
+
+
+def _same_figure(now, figure) -> bool:
+    """Numbers equal to rounding, digests (strings, as the large workloads' routes) equal exactly."""
+    if isinstance(now, str) or isinstance(figure, str):
+        return now == figure
+    return math.isclose(now, figure, rel_tol=1e-9, abs_tol=1e-6)
