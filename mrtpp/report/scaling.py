@@ -23,8 +23,10 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from mrtpp.bench.scaling import COMPARE_SOLVERS, growth_exponent  # noqa: E402
 
-SIZE_COLUMNS = ["ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb", "problem_time_s"]
-"""Per-size columns repeated on each of its rows: matrix build times (s) and peaks (MiB), bound set-up (s)."""
+SIZE_COLUMNS = ["ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb", "problem_time_s",
+                "problem_peak_rss_mb"]
+"""Per-size columns repeated on each of its rows: matrix build times (s) and peaks (MiB), the problem and
+lower-bound set-up (s) and the coordinator's peak during it (MiB)."""
 SCALING_COLUMNS = ["tasks", "robots", "instance", "matrices", "solver", "status", "time_s_mean", "dist_km_mean",
                    "lb_km", "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "solve_peak_rss_mb",
                    "coordinator_rss_mb", *SIZE_COLUMNS, "note"]
@@ -38,7 +40,8 @@ def _matrix_columns(records: list[dict]) -> dict[str, dict]:
             size[f"{r['planner']}_build_s"] = r["build_time_s"]
             size[f"{r['planner']}_build_peak_rss_mb"] = r["peak_rss_mb"]
         elif r.get("kind") == "problem":
-            sizes.setdefault(r["instance"], {})["problem_time_s"] = r["problem_time_s"]
+            size = sizes.setdefault(r["instance"], {})
+            size["problem_time_s"], size["problem_peak_rss_mb"] = r["problem_time_s"], r.get("problem_peak_rss_mb")
     return sizes
 
 
@@ -239,7 +242,8 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
                             for solver in table["solver"].unique()])
     shown = table.drop(columns=SIZE_COLUMNS)
     text = "\n\n".join([
-        "# Scaling study: T100R10 to T5000R500 on the large map", origin, *notes,
+        f"# Scaling study: {' to '.join(dict.fromkeys(table.sort_values('tasks')['instance'].iloc[[0, -1]]))} "
+        "on the large map", origin, *notes,
         "## Solves\n\n" + markdown(shown, {"time_s_mean": 4, "dist_km_mean": 2, "lb_km": 2, "gap_pct_mean": 2,
                                                 "best_known_km": 2, "gap_best_known_pct_mean": 2,
                                                 "solve_peak_rss_mb": 0, "coordinator_rss_mb": 0}),
@@ -259,8 +263,11 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
         "matrices, `8 (T^2 + 2 R T)` bytes, which is also the size of the cache file. Peak: resident peak of a "
         "fresh process doing only this build (`VmHWM`; baseline: the same process before it); traced: the peak of "
         "what Python and NumPy allocated (numba's own buffers are not traced).",
-        "Lower bound and problem set-up per size (s): " + ", ".join(
-            f"{r['instance']} {r['problem_time_s']:.1f}" for r in records if r.get("kind") == "problem"),
+        "Problem and lower-bound set-up per size, in the coordinator (s; its peak resident memory during the "
+        "set-up, MiB, where recorded): " + ", ".join(
+            f"{r['instance']} {r['problem_time_s']:.1f}"
+            + (f" ({r['problem_peak_rss_mb']:.0f} MiB)" if r.get("problem_peak_rss_mb") else "")
+            for r in records if r.get("kind") == "problem"),
         "![scaling](scaling.png)",
     ])
     (results_dir / "scaling.md").write_text(text + "\n")
