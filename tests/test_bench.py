@@ -48,8 +48,11 @@ def test_smoke_grid_with_every_registered_solver(tmp_path):
         rows = store.rows()
     assert len(rows) == expected
     for row in rows:  # the paper profile of CBBA may cycle: a timeout row, stopped at the repeat
-        assert row["status"] in ("ok", "infeasible") or (row["solver"] == "cbba" and row["status"] == "timeout"
-                                                         and row["info"]["stopped_by"] == "repeat"), row
+        cycled = row["solver"] == "cbba" and row["status"] == "timeout" and row["info"]["stopped_by"] == "repeat"
+        # HiGHS returns up to about 1 s after its interrupt, past a 1 s budget: the budget rule scores it so
+        late = (row["solver"] == "optimal" and row["status"] == "timeout"
+                and "over its 1 s search budget" in row["error"])
+        assert row["status"] in ("ok", "infeasible") or cycled or late, row
     written = build_report("test", config, rows, tmp_path)
     table = list(csv.DictReader((tmp_path / "test.csv").open()))
     assert list(table[0]) == COLUMNS and len(table) == 2 * len(registry.TASK_SOLVERS)

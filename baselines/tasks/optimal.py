@@ -299,7 +299,8 @@ def _solve_highs(model: _Model, start: np.ndarray | None, time_limit_s: float, s
         h.setSolution(n, np.arange(n, dtype=np.int32), start)
     # HiGHS's own time limit overran it by 60 to 75% here (0.79 s at 0.5 s, 3.5 s at 2 s on T12R3), so a
     # callback also interrupts the search at the wall-clock deadline; HiGHS still returns 0.25 to 0.6 s
-    # after it (0.75 s at 0.5 s, 2.6 s at 2 s), so short budgets of this solver overrun by up to half
+    # after it (0.75 s at 0.5 s, 2.6 s at 2 s) and up to 1 s on T12R3 with two solves at a time, so at
+    # budgets of a second or two this solver overruns and the harness's budget rule scores it a timeout
     stop_at = time.perf_counter() + time_limit_s
 
     def interrupt(kind, message, data_out, data_in, user_data):
