@@ -273,7 +273,7 @@ def _fill_on_cluster(scheduler: str, work: MatrixWork, finished: Callable[[int, 
     except ImportError:
         raise InputError("--scheduler needs the optional extra: pip install 'mrtpp[cluster]'") from None
     try:
-        client = Client(scheduler, timeout="10s")
+        client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
     except (OSError, TimeoutError) as err:
         raise InputError(f"--scheduler {scheduler}: cannot connect ({err})") from None
     try:
@@ -298,6 +298,10 @@ def _fill_on_cluster(scheduler: str, work: MatrixWork, finished: Callable[[int, 
             submit(queue)
     finally:
         client.close()
+
+
+SCHEDULER_TIMEOUT = "10s"
+"""How long connecting to a Dask scheduler may take before it is reported unreachable."""
 
 
 def build_cost_matrices(

@@ -54,7 +54,8 @@ def test_cluster_build_with_reversed_returns(large, instance, cluster):
     assert np.array_equal(local.C_tr, remote.C_tr) and np.array_equal(local.C_tr, local.C_rt.T)
 
 
-def test_unreachable_scheduler_is_one_line_of_input_error(large, instance):
+def test_unreachable_scheduler_is_one_line_of_input_error(large, instance, monkeypatch):
+    monkeypatch.setattr("mrtpp.costs.SCHEDULER_TIMEOUT", "1s")
     with pytest.raises(InputError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
         build_cost_matrices(large, instance, "ovs", cache_dir=None, scheduler="tcp://127.0.0.1:9")
 
