@@ -79,6 +79,13 @@ def write_map_png(map_spec: str, out_png: str | Path, robot_radius_m: float | No
     radius_m = robot_radius_m if robot_radius_m is not None else ROBOT_RADIUS_M.get(map_spec, 2.5)
     fig, ax = plt.subplots(figsize=(9, 6))
     plot_map(pmap, ax, robot_radius_m=radius_m)
+    ax.set_title(_title(pmap.name, pmap))
+    key = [PolygonPatch([[0, 0]], facecolor=_OBSTACLE, label="obstacle"),
+           PolygonPatch([[0, 0]], facecolor=_COLLISION, label=f"collision polygon (robot radius {radius_m:g} m)"),
+           Rectangle((0, 0), 0, 0, fill=False, edgecolor=_TASK_AREA, linestyle="--", label="task area")]
+    if pmap.depot_area is not None:
+        key.append(Rectangle((0, 0), 0, 0, fill=False, edgecolor=_DEPOT_AREA, linestyle="--", label="depot area"))
+    ax.legend(handles=key, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=len(key), frameon=False)
     out_png = Path(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_png, dpi=150, bbox_inches="tight")
