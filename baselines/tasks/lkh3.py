@@ -402,7 +402,7 @@ class LKH3Solver(TaskSolverBase):
         best, high = (greedy, min(feasible)[0]) if feasible else (None, math.inf)
         start = greedy
         if deadline.expired():  # the set-up alone took the budget (thousands of tasks): say so, keep the start
-            note = f"set-up (bound, problem text, starts) took {deadline.elapsed_s():.1f} s of the search time"
+            note = f"set-up (problem text, starts, bound) took {deadline.elapsed_s():.1f} s of the search time"
             return Solution(greedy.routes, {**info, "lkh_calls": 0, "improving_runs": 0, "feasible_found": False,
                                             "stopped_by": f"{deadline.reason} (during set-up)", "budget_note": note,
                                             "wrong_returns": greedy.wrong_returns,
