@@ -437,3 +437,21 @@ def test_ortools_minmax_starts_from_its_own_balanced_insertion():
     solution = ORToolsMinMaxSolver(budget_s=0.5).solve(problem, time_limit=30.0, seed=0)
     assert solution.info["start_read"] and solution.info["first_solution"] == "BALANCED_INSERTION"
     assert evaluate(problem, solution).feasible
+
+
+def test_ortools_distance_transit_reads_the_node_matrix_at_every_routing_index():
+    from ortools.constraint_solver import pywrapcp
+
+    from baselines.tasks.ortools_routing import _node_matrix, _python_transit
+
+    problem = euclidean_problem(5, n_robots=3, n_tasks=7, max_tasks=4)
+    T, R = problem.n_tasks, problem.n_robots
+    depots = [T + robot for robot in range(R)]
+    manager = pywrapcp.RoutingIndexManager(T + R, R, depots, depots)
+    routing = pywrapcp.RoutingModel(manager)
+    cost = _node_matrix(problem)
+    transit = _python_transit(manager, routing, cost.tolist())
+    indices = range(routing.Size() + R)  # every vehicle's end has an index of its own past Size()
+    assert len(indices) > T + R
+    for i, j in itertools.product(indices, indices):
+        assert transit(i, j) == cost[manager.IndexToNode(i), manager.IndexToNode(j)]

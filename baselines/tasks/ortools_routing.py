@@ -32,13 +32,15 @@ route sizes.
   metre of the longest route (the global span), plus 100 per metre by which each route ends above the
   lower bound :func:`mrtpp.bounds.search_bound_m` (a soft upper bound on every route's end). The span
   alone moves only the one longest route, and the total-distance moves it leaves are each an accepted
-  solution, slow to commit (about 30 a second here); the excess term gives every long route a gradient
-  towards the bound, which is what a min-max search needs. The first solution is this adapter's own
+  solution; the excess term gives every long route a gradient towards the bound, which is what a
+  min-max search needs. The first solution is this adapter's own
   :func:`~baselines.tasks.balanced_insertion.balanced_insertion`, read in with
   ``ReadAssignmentFromRoutes``; GUIDED_LOCAL_SEARCH follows; the search budget ``budget_s`` is wall
   time from the start of ``solve``, model building included (the search gets what is left of it).
   Should building the model outlast the budget (thousands of tasks and robots), the start is returned at
-  once with a one-line ``budget_note`` instead of a search.
+  once with a one-line ``budget_note`` instead of a search. The distance dimension reads its transits
+  through a Python callback (:func:`_python_transit`), not the registered matrix: OR-Tools copies a
+  matrix-held callback each time its span filter re-reads a route.
 
   Measured on T200R20-s1-exact at a 10 s budget (lower bound 12033 m; this 2-core machine, load 5 to 8
   from other jobs): PATH_CHEAPEST_ARC with the span alone 14028 m (the search had not finished its
@@ -146,6 +148,19 @@ def _integer_limit_m(limit_m: float, capacity: int, cost: np.ndarray) -> int:
     return int(math.floor(limit_m - 0.5 * (capacity + 1)))
 
 
+def _python_transit(manager, routing, rows: list[list[int]]):
+    """The distance dimension's transit ``(from_index, to_index) -> integer metres`` as a Python callback.
+
+    Not ``RegisterTransitMatrix``: with a span cost on the dimension, OR-Tools 9.15's path-cumul filter
+    copies a matrix-held transit callback, matrix and all, each time it re-reads a route (measured at
+    T5000R500: 53 s of page faults on a 2 s search; the copy costs (T + R)^2 entries per route, so it
+    slows the search at every size: the perf T500R50 draw at a 10 s budget ended at 12392 m with the
+    matrix, 12210 m with this callback). A Python callback is cheap to copy.
+    """
+    node_of = [manager.IndexToNode(index) for index in range(routing.Size() + routing.vehicles())]
+    return lambda from_index, to_index: rows[node_of[from_index]][node_of[to_index]]
+
+
 class ORToolsSolver(TaskSolverBase):
     """``ortools``: the paper's OR-Tools configuration (total distance, tabu search, 100 solutions).
 
@@ -187,13 +202,16 @@ class ORToolsSolver(TaskSolverBase):
         manager = pywrapcp.RoutingIndexManager(T + R, R, depots, depots)
         routing = pywrapcp.RoutingModel(manager)
         cost = _node_matrix(problem, s.truncated_km)
-        arc = routing.RegisterTransitMatrix(cost.tolist())
+        rows = cost.tolist()
+        arc = routing.RegisterTransitMatrix(rows)
         routing.SetArcCostEvaluatorOfAllVehicles(arc)
         demand = routing.RegisterUnaryTransitVector([1] * T + [0] * R)
         routing.AddDimensionWithVehicleCapacity(demand, 0, [int(c) for c in problem.max_tasks], True, "tasks")
         if s.minmax:
             limits = [_integer_limit_m(d, int(c), cost) for d, c in zip(problem.max_distance, problem.max_tasks)]
-            routing.AddDimensionWithVehicleCapacity(arc, 0, limits, True, "distance")
+            transit = _python_transit(manager, routing, rows)
+            routing.AddDimensionWithVehicleCapacity(routing.RegisterTransitCallback(transit), 0, limits, True,
+                                                    "distance")
             distance = routing.GetDimensionOrDie("distance")
             distance.SetGlobalSpanCostCoefficient(s.span_cost_coefficient)
             if s.excess_cost_coefficient:
