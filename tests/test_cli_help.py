@@ -81,3 +81,11 @@ def test_one_meaning_per_option_name():
     improve = {param.name: param for param in COMMANDS[("best-known", "improve")].params}
     assert improve["workers"].default == 1
     assert "--solver-seed" in {opt for param in COMMANDS[("plan",)].params for opt in param.opts}
+
+
+@pytest.mark.parametrize("path", list(COMMANDS), ids=lambda path: " ".join(path) or "mrtpp")
+def test_help_paragraphs_are_reflowed_not_broken_where_the_docstring_was(path):
+    help_ = COMMANDS[path].help or ""
+    for paragraph in help_.split("\n\n"):
+        lines = paragraph.split("\n")
+        assert len(lines) == 1 or any(line.lstrip().startswith(("- ", "* ")) for line in lines[1:]), paragraph

@@ -72,13 +72,27 @@ def plain(param):
     return param
 
 
+def reflowed(text: str) -> str:
+    """``text`` with each paragraph's lines joined into one, so the terminal wraps it (Typer's rich help
+    keeps a docstring's line breaks); a paragraph of list items (``-``, ``*``) or indented lines stays."""
+    paragraphs = []
+    for paragraph in text.split("\n\n"):
+        lines = paragraph.strip("\n").split("\n")
+        kept = any(line.lstrip().startswith(("- ", "* ")) or line.startswith(" ") for line in lines[1:])
+        paragraphs.append(paragraph if kept else " ".join(line.strip() for line in lines))
+    return "\n\n".join(paragraphs)
+
+
 class PlainParams:
-    """What a plain command and group share: their parameters and their help option made plain."""
+    """What a plain command and group share: their parameters and their help option made plain, their help
+    text reflowed."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         for param in self.params:
             plain(param)
+        if self.help:
+            self.help = reflowed(self.help)
 
     def get_help_option(self, ctx: Any):
         option = super().get_help_option(ctx)
