@@ -420,3 +420,12 @@ def test_reproduce_solvers_runs_only_the_named_solvers_of_a_grid(tmp_path):
     assert "runs: 1 new, 0 already stored" in result.stdout
     with sqlite3.connect(tmp_path / "r" / "runs.sqlite") as db:
         assert db.execute("SELECT solver FROM runs").fetchall() == [("lmta",)]
+
+
+def test_a_bench_of_one_solver_reports_the_whole_stored_grid(tmp_path):
+    first = mrtpp("bench", "T6R2", "--trials", "1", "--solvers", "auction,lrca", "--results", tmp_path)
+    assert first.returncode == 0, first.stderr
+    again = mrtpp("bench", "T6R2", "--trials", "1", "--solvers", "lrca", "--results", tmp_path)
+    assert again.returncode == 0, again.stderr
+    table = (tmp_path / "bench-T6R2.md").read_text()
+    assert "| auction |" in table and "| lrca |" in table

@@ -205,3 +205,18 @@ def test_numpy_values_in_a_solvers_info_are_stored_as_plain_json(tmp_path):
                    "info": {"rounds": np.int64(3), "gap": np.float32(0.5), "loads": np.arange(2), "odd": {1, 2}}})
         info = json.loads(store._db.execute("SELECT info FROM runs").fetchone()[0])
     assert info == {"rounds": 3, "gap": 0.5, "loads": [0, 1], "odd": "{1, 2}"}
+
+
+def test_a_run_of_some_solvers_or_fewer_trials_extends_the_stored_grid(tmp_path):
+    whole = small_config(solvers=(SolverEntry("auction", "auction"), SolverEntry("lrca", "lrca")), trials=3,
+                         groups=(Group("g", ("T6R2", "T8R2")),))
+    part = small_config(solvers=(SolverEntry("lrca", "lrca"), SolverEntry("auction-ls", "auction-ls")), trials=1,
+                        groups=(Group("g", ("T8R2", "T10R2")), Group("h", ("T6R3",))))
+    with ResultsStore(tmp_path) as store:
+        store.claim_grid("g", config_to_dict(whole), whole.identity())
+        assert store.claim_grid("g", config_to_dict(part), part.identity()) == "g"
+        stored = store.grids()["g"]
+    assert [solver["label"] for solver in stored["solvers"]] == ["auction", "lrca", "auction-ls"]
+    assert stored["trials"] == 3
+    assert [(group["name"], group["instances"]) for group in stored["groups"]] == [
+        ("g", ["T6R2", "T8R2", "T10R2"]), ("h", ["T6R3"])]

@@ -467,6 +467,28 @@ def config_to_dict(config: BenchConfig) -> dict:
     return data
 
 
+def extended_grid(stored: dict, new: dict) -> dict:
+    """The stored grid ``stored`` extended by a run of the same settings ``new`` (both
+    :func:`config_to_dict` forms): its solvers, groups, instances and problem files first, then the new
+    ones; the larger trial count. A run of some solvers, or of fewer trials, never shrinks the grid."""
+    merged = {**new, "trials": max(stored["trials"], new["trials"])}
+    labels = {solver["label"] for solver in stored["solvers"]}
+    merged["solvers"] = stored["solvers"] + [solver for solver in new["solvers"] if solver["label"] not in labels]
+    groups = {group["name"]: dict(group) for group in stored["groups"]}
+    for group in new["groups"]:
+        if group["name"] not in groups:
+            groups[group["name"]] = group
+            continue
+        known = groups[group["name"]]
+        for key in ("instances", "problems"):
+            items = list(known.get(key, ()))
+            items += [item for item in group.get(key, ()) if item not in items]
+            if items:
+                known[key] = items
+    merged["groups"] = list(groups.values())
+    return merged
+
+
 def config_from_dict(data: dict) -> BenchConfig:
     """Inverse of :func:`config_to_dict`."""
     data = dict(data)

@@ -22,7 +22,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TypedDict, get_args, get_type_hints
 
-from mrtpp.bench.config import RunKey
+from mrtpp.bench.config import RunKey, extended_grid
 from mrtpp.bench.records import RECORDS_TABLE, STUDIES_TABLE, StudyInfo, StudyRecords, remember_study, stored_studies
 from mrtpp.best_known import BestKnown
 from mrtpp.digests import json_digest
@@ -211,9 +211,12 @@ class ResultsStore:
         name) is left alone: this one becomes ``<name>-<identity[:6]>``. More trials, solvers or
         instances only extend a grid.
         """
-        known = self._db.execute("SELECT identity FROM grids WHERE name = ?", (name,)).fetchone()
+        known = self._db.execute("SELECT identity, config FROM grids WHERE name = ?", (name,)).fetchone()
         if known is not None and known[0] != identity:
             name = f"{name}-{identity[:6]}"
+            known = self._db.execute("SELECT identity, config FROM grids WHERE name = ?", (name,)).fetchone()
+        if known is not None:
+            config = extended_grid(json.loads(known[1]), config)
         self._db.execute("INSERT OR REPLACE INTO grids (name, config, identity) VALUES (?, ?, ?)",
                          (name, json.dumps(config), identity))
         self._db.commit()

@@ -33,6 +33,7 @@ def run_grid_study(config: BenchConfig, defaults: BenchConfig, results_dir: Path
     (its own tables when its settings differ from the scenario file ``defaults``). Returns the exit
     code: 130 when interrupted, 1 when a solve crashed, else 0.
     """
+    from mrtpp.bench.config import config_from_dict
     from mrtpp.bench.published import grid_published
     from mrtpp.bench.runner import claimed_grid, run_grid, termination_as_interrupt
     from mrtpp.best_known import offer_to_registry, registry_path
@@ -73,7 +74,8 @@ def run_grid_study(config: BenchConfig, defaults: BenchConfig, results_dir: Path
             except KeyboardInterrupt:
                 ui.note("interrupted: every finished run is stored; run the same command again to resume")
                 return 130
-        written, summary, known = finish_grid(name, config, store, results_dir, best_known_file)
+        grid = config_from_dict(store.grids()[name])  # the whole grid, not only this run's solvers
+        written, summary, known = finish_grid(name, grid, store, results_dir, best_known_file)
         ui.table(summary.title, summary.columns, summary.rows, no_wrap=True)
         ui.say(f"runs: {run.runs} new, {run.skipped} already stored")
         ui.say(summary.totals_line())
