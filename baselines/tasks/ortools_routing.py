@@ -155,7 +155,10 @@ def _python_transit(manager, routing, rows: list[list[int]]):
     copies a matrix-held transit callback, matrix and all, each time it re-reads a route (measured at
     T5000R500: 53 s of page faults on a 2 s search; the copy costs (T + R)^2 entries per route, so it
     slows the search at every size: the perf T500R50 draw at a 10 s budget ended at 12392 m with the
-    matrix, 12210 m with this callback). A Python callback is cheap to copy.
+    matrix, 12210 m with this callback). A Python callback is cheap to copy, though each call costs more
+    than a matrix read: on the families study's few-robots-T1000R20 draws (20 routes, so few copies) the
+    10 s search ends 29.94% above the best-known against 28.94% with the matrix, while the mean over its
+    seven instances falls from 17.41 to 9.98%.
     """
     node_of = [manager.IndexToNode(index) for index in range(routing.Size() + routing.vehicles())]
     return lambda from_index, to_index: rows[node_of[from_index]][node_of[to_index]]
