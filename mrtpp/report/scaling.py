@@ -154,6 +154,7 @@ def scaling_figure(table: pd.DataFrame, builds: pd.DataFrame, title: str = "",
     budgets = budgets or {}
     fig, ax = plt.subplots(figsize=(8, 5.5))
     slopes = exponents(table)
+    failures_at: dict[float, int] = {}  # failures drawn so far at each size: each is named, stacked below the last
     for solver, part in table.groupby("solver", sort=False):
         ok = part[part["status"] == "ok"]
         failed = part[part["status"].isin(["timeout", "crashed", "infeasible"])]
@@ -165,9 +166,12 @@ def scaling_figure(table: pd.DataFrame, builds: pd.DataFrame, title: str = "",
             label = solver
         line, = ax.plot(ok["tasks"], ok["time_s_mean"], marker="o", label=label,
                         linestyle=":" if solver in budgets else "-")
-        if not failed.empty:
-            ax.scatter(failed["tasks"], failed["time_s_mean"], marker="X", s=70, color=line.get_color(),
-                       zorder=3)
+        for tasks, time_s in zip(failed["tasks"], failed["time_s_mean"]):
+            ax.scatter([tasks], [time_s], marker="X", s=70, color=line.get_color(), zorder=3)
+            order = failures_at.get(tasks, 0)
+            failures_at[tasks] = order + 1
+            ax.annotate(solver, (tasks, time_s), xytext=(-8, -14 * order), textcoords="offset points",
+                        ha="right", va="center", fontsize=7, color=line.get_color())
     for planner, part in builds.groupby("planner", sort=False):
         slope = growth_exponent(part["tasks"].to_numpy(float), part["build_time_s"].to_numpy(float))
         ax.plot(part["tasks"], part["build_time_s"], linestyle="--", marker="s", color="0.4" if planner == "ovs"
