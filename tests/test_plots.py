@@ -127,6 +127,22 @@ def test_one_instance_grid_names_solvers_on_the_axis():
         plt.close(fig)
 
 
+def test_one_instance_groups_share_rows_and_wide_groups_stay_one_above_the_other():
+    one = table1_like()
+    families = pd.concat([one[one["instance"] == name].assign(group=name) for name in
+                          ("T200R20", "T200R60", "T100R50", "T150R50")])
+    wide = pd.DataFrame([line(group, f"T{100 + 10 * k}R10", solver, 0.002, 12.3) for group in ("A", "B")
+                         for k in range(10) for solver in ("auction", "lrca")], columns=COLUMNS)
+    for table, columns in ((families, 3), (table1_like(), 2), (wide, 1)):
+        fig = groups_figure(table, "grid")
+        try:
+            lefts = {round(ax.get_position().x0, 3) for ax in axes_by_label(fig, "solve time")}
+            assert len(lefts) == columns
+            assert len(axes_by_label(fig, "gap to")) == table["group"].nunique()
+        finally:
+            plt.close(fig)
+
+
 def test_tradeoff_shows_the_smallest_and_largest_instance_of_each_group():
     table = table1_like()
     assert tradeoff_instances(table) == [("Fixed Number of Tasks", "T100R50"), ("Fixed Number of Tasks", "T200R60"),

@@ -195,26 +195,35 @@ def _runs_note(row) -> str:
     return f"{int(row.infeasible)}/{int(row.trials)} inf."
 
 
+GROUPS_WIDTH_IN = 18.0
+"""Widest the panels of :func:`groups_figure` may be side by side (inches); narrow groups share a row."""
+
+
 def groups_figure(table: pd.DataFrame, title: str = "") -> Figure:
-    """The figure of :func:`plot_groups`: per group, one above the other, a time panel, a failure strip
-    and a gap panel."""
+    """The figure of :func:`plot_groups`: per group a time panel, a failure strip and a gap panel, one
+    above the other; the groups in as many columns as fit :data:`GROUPS_WIDTH_IN` (one for Table I's
+    wide groups, three for the families' one-instance groups)."""
     groups = list(dict.fromkeys(table["group"]))
     colours = solver_colours(list(dict.fromkeys(table["solver"])))
     widest = max(table.groupby("group", sort=False)["instance"].nunique())
+    panel_in = min(4.0 + 0.9 * widest, 14.0)
+    columns = max(1, min(len(groups), int(GROUPS_WIDTH_IN // panel_in)))
     failing = table[run_state(table) != OK]
     strip_rows = [max(failing.loc[failing["group"] == group, "solver"].nunique(), 1) for group in groups]
-    fig = plt.figure(figsize=(min(4.0 + 0.9 * widest, 14.0) + 2.5, sum(7.0 + 0.45 * n for n in strip_rows)),
+    band_rows = [max(strip_rows[start:start + columns]) for start in range(0, len(groups), columns)]
+    fig = plt.figure(figsize=(columns * panel_in + 2.5, sum(7.0 + 0.45 * n for n in band_rows)),
                      layout="constrained")
-    grid = fig.add_gridspec(3 * len(groups), 1,
-                            height_ratios=[r for n in strip_rows for r in (5, STRIP_ROW_HEIGHT * n, 5)])
+    grid = fig.add_gridspec(3 * len(band_rows), columns,
+                            height_ratios=[r for n in band_rows for r in (5, STRIP_ROW_HEIGHT * n, 5)])
     states, labels = set(), []
-    for row, group in enumerate(groups):
+    for index, group in enumerate(groups):
         part = table[table["group"] == group]
         data = gap_panel_data(part)
         states |= set(data["state"])
-        time_ax = fig.add_subplot(grid[3 * row, 0])
-        strip_ax = fig.add_subplot(grid[3 * row + 1, 0], sharex=time_ax)
-        gap_ax = fig.add_subplot(grid[3 * row + 2, 0], sharex=time_ax)
+        band, column = divmod(index, columns)
+        time_ax = fig.add_subplot(grid[3 * band, column])
+        strip_ax = fig.add_subplot(grid[3 * band + 1, column], sharex=time_ax)
+        gap_ax = fig.add_subplot(grid[3 * band + 2, column], sharex=time_ax)
         instances = list(dict.fromkeys(part["instance"]))
         for solver, rows in data.groupby("solver", sort=False):
             lines = part.loc[rows.index]
