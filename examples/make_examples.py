@@ -32,13 +32,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-from mrtpp.bench.paths import draw_pairs
-from mrtpp.bench.plan import plan_problem
+from mrtpp.experiments.paths import draw_pairs
+from mrtpp.harness.plan import plan_problem
 from mrtpp.maps import load_map, map_from_dict, save_map
 from mrtpp.planning.cases import CASES_FORMAT
-from mrtpp.problem import Problem, load_problem, problem_to_dict
-from mrtpp.registry import path_planner
-from mrtpp.scenario import INSTANCE_FORMAT, Instance, derive_seed, draw_instance
+from mrtpp.core.problem import Problem, load_problem, problem_to_dict
+from mrtpp.core.registry import path_planner
+from mrtpp.sources.scenario import INSTANCE_FORMAT, Instance, derive_seed, draw_instance
 
 EXAMPLES = Path(__file__).resolve().parent
 ROBOT_RADIUS_M = 0.5

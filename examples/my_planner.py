@@ -7,7 +7,7 @@ package (from the checkout)::
         mrtpp paths --map examples/map.json --cases examples/path-cases.json --planners mine,exact,ovs
 
 A free straight segment is the shortest path there is, so the planner answers those queries with one
-segment test and hands the others to the exact planner (``baselines/paths/visgraph.py``): its lengths
+segment test and hands the others to the exact planner (``mrtpp/baselines/paths/visgraph.py``): its lengths
 are the exact planner's. Everything a query needs is built in the constructor, which no clock sees
 (building the exact planner's visibility graph on the first blocked query instead would put that
 build inside the query's measured time). It judges
@@ -26,7 +26,7 @@ from typing import Sequence
 
 import numpy as np
 
-from mrtpp import registry
+from mrtpp.core import registry
 from mrtpp.planning.base import Path
 from mrtpp.planning.collision import CollisionModel
 

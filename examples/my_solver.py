@@ -5,7 +5,7 @@ package (from the checkout)::
 
     MRTPP_SOLVERS="mine=my_solver:InsertionSolver" PYTHONPATH=examples mrtpp bench T10R2 --solvers mine,auction
 
-The method, on the min-max problem of :class:`mrtpp.problem.Problem` (each robot starts and ends at its
+The method, on the min-max problem of :class:`mrtpp.core.problem.Problem` (each robot starts and ends at its
 own depot, at most ``max_tasks[i]`` tasks and ``max_distance[i]`` metres per robot):
 
 1. **Insertion.** While tasks are left, find for every one its cheapest insertion: the robot and the
@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrtpp.problem import Problem, Solution
-from mrtpp.solver import NO_CONVERGENCE, USABLE_FRACTION, TaskSolverBase, warm_up_problem
+from mrtpp.core.problem import Problem, Solution
+from mrtpp.core.solver import NO_CONVERGENCE, USABLE_FRACTION, TaskSolverBase, warm_up_problem
 
 
 @dataclass(frozen=True)

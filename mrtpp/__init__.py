@@ -1,7 +1,7 @@
 """mrtpp: multi-robot task and path planning in large cluttered maps.
 
-The paper's two contributions live in :mod:`mrtpp.planning.ovs` (Obstacle-Vertex Search, Section IV-A)
-and :mod:`mrtpp.auction` (memory-aware auction, Section IV-B); the baselines are in :mod:`baselines`.
+The paper's two contributions live in :mod:`mrtpp.methods.ovs` (Obstacle-Vertex Search, Section IV-A)
+and :mod:`mrtpp.methods.auction` (memory-aware auction, Section IV-B); the baselines are in :mod:`mrtpp.baselines`.
 """
 
 

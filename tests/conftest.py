@@ -10,9 +10,7 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-TEST_DATA = Path(__file__).resolve().parent / "data"
+from repo_paths import REPO, SHARED, TEST_DATA  # noqa: F401 (REPO for the tests that ask conftest)
 
 PAPER_MAP_FIXTURES = frozenset({"paper-example-T100R10-ovs"})
 """``mrtpp-problem/1`` fixtures built on the paper's example instance and large map: in ``../shared`` only."""

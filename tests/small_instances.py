@@ -9,7 +9,7 @@ import math
 import numpy as np
 from hypothesis import strategies as st
 
-from mrtpp.problem import Problem
+from mrtpp.core.problem import Problem
 
 
 def route_m(problem: Problem, robot: int, order) -> float:
@@ -79,3 +79,26 @@ def small_problems(draw, max_tasks: int = 7, max_robots: int = 3):
     return non_metric_problem(draw(st.integers(0, 2**32 - 1)), draw(st.integers(1, max_robots)),
                               draw(st.integers(1, max_tasks)), draw(st.sampled_from([0.0, 0.2, 0.5])),
                               draw(st.sampled_from([0.0, 0.1, 0.3])), draw(st.booleans()))
+
+
+def euclidean_problem(seed: int, n_robots: int = 3, n_tasks: int = 12, **limits) -> Problem:
+    """Robots in a strip at the right, tasks in a square; straight-line costs (triangle inequality holds)."""
+    rng = np.random.default_rng(seed)
+    robots = np.c_[rng.uniform(6000, 6100, n_robots), rng.uniform(0, 4000, n_robots)]
+    tasks = rng.uniform(0, 4000, (n_tasks, 2))
+    C_rt = np.hypot(*(robots[:, None] - tasks[None]).transpose(2, 0, 1))
+    C_t = np.hypot(*(tasks[:, None] - tasks[None]).transpose(2, 0, 1))
+    return Problem.from_matrices(f"euclid-{seed}", robots, tasks, C_rt, C_t, C_rt.T.copy(), **limits)
+
+
+def uniform_cost_problem(seed: int, n_robots: int, n_tasks: int, max_tasks: int) -> Problem:
+    """Independent uniform costs in [0, 4 km): asymmetric, and the triangle inequality fails by kilometres."""
+    rng = np.random.default_rng(seed)
+    robots = rng.uniform(0, 4000, (n_robots, 2))
+    tasks = rng.uniform(0, 4000, (n_tasks, 2))
+    C_rt = rng.uniform(0, 4000, (n_robots, n_tasks))
+    C_t = rng.uniform(0, 4000, (n_tasks, n_tasks))
+    np.fill_diagonal(C_t, 0.0)
+    C_tr = rng.uniform(0, 4000, (n_tasks, n_robots))
+    return Problem.from_matrices(f"non-metric-{seed}", robots, tasks, C_rt, C_t, C_tr, max_tasks=max_tasks,
+                                 max_distance=None)

@@ -4,7 +4,7 @@ import os
 import signal
 import time
 
-from mrtpp.problem import Solution
+from mrtpp.core.problem import Solution
 
 
 def _round_robin(problem) -> Solution:
@@ -134,7 +134,7 @@ class PlainPlanner:
     name = "plain-ovs"
 
     def __init__(self, pmap, robot_radius_m: float = 2.5) -> None:
-        from mrtpp.planning.ovs import OVSPlanner
+        from mrtpp.methods.ovs import OVSPlanner
 
         self._ovs = OVSPlanner(pmap, robot_radius_m)
         self.params = {"robot_radius_m": float(robot_radius_m), "plain": True}

@@ -11,15 +11,15 @@ import sys
 import numpy as np
 import pytest
 
-from mrtpp import registry
-from mrtpp.bench.config import BenchConfig, Group, SolverEntry
-from mrtpp.bench.executors import DaskExecutor
-from mrtpp.bench.runner import run_grid
-from mrtpp.bench.store import ResultsStore
-from mrtpp.costs import build_cost_matrices
+from mrtpp.core import registry
+from mrtpp.harness.config import BenchConfig, Group, SolverEntry
+from mrtpp.harness.executors import DaskExecutor
+from mrtpp.experiments.grid import run_grid
+from mrtpp.store.results import ResultsStore
+from mrtpp.sources.costs import build_cost_matrices
 from mrtpp.maps import load_map
-from mrtpp.scenario import load_instance
-from tests.conftest import REPO
+from mrtpp.sources.scenario import load_instance
+from repo_paths import REPO
 
 distributed = pytest.importorskip("distributed")
 EXAMPLES = REPO / "examples"
@@ -83,9 +83,9 @@ def test_a_worker_needs_only_the_planners_module_for_cluster_matrices(plain_work
 
 
 def test_a_worker_solve_carries_the_workers_machine_into_its_row():
-    from mrtpp.bench.executors import solve_on_worker
-    from mrtpp.provenance import machine
-    from mrtpp.solver import warm_up_problem
+    from mrtpp.harness.executors import solve_on_worker
+    from mrtpp.core.provenance import machine
+    from mrtpp.core.solver import warm_up_problem
 
     outcome = solve_on_worker(warm_up_problem(), "auction", {}, 30.0, 0, 5.0)
     assert outcome.status == "returned" and outcome.machine == machine()

@@ -10,16 +10,16 @@ import shutil
 import numpy as np
 import pytest
 
-from mrtpp.bench.config import load_config
-from mrtpp.bench.store import ResultsStore
-from mrtpp.best_known import load_best_known, problem_digest
-from mrtpp.bounds import lower_bound_m
+from mrtpp.harness.config import load_config
+from mrtpp.store.results import ResultsStore
+from mrtpp.store.best_known import load_best_known, problem_digest
+from mrtpp.core.bounds import lower_bound_m
 from mrtpp.maps import load_map
 from mrtpp.planning.cases import load_path_cases
-from mrtpp.problem import evaluate, load_problem, load_solution
-from mrtpp.registry import path_planner
-from mrtpp.scenario import derive_seed, load_instance
-from tests.conftest import REPO
+from mrtpp.core.problem import evaluate, load_problem, load_solution
+from mrtpp.core.registry import path_planner
+from mrtpp.sources.scenario import derive_seed, load_instance
+from repo_paths import REPO
 
 EXAMPLES = REPO / "examples"
 

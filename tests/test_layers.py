@@ -1,9 +1,11 @@
 """The layers of docs/architecture.md hold: no module imports a layer above its own, no package cycles.
 
-Every module under ``mrtpp/`` and ``baselines/`` is parsed (``ast``, nothing is imported) and every
+Every module under ``mrtpp/`` is parsed (``ast``, nothing is imported) and every
 import it makes is checked, at the top of the file or inside a function. The layers, lowest first:
 
 core <- solvers <- experiments <- tools <- cli
+
+Each folder of the package is in one layer (:data:`LAYERS`).
 
 A module may import its own layer and the layers below. Within a layer, the packages (the rows of
 :data:`LAYERS`) form no cycle, and the rules of :data:`FORBIDDEN` and :data:`METHOD_REUSE` (which are
@@ -21,59 +23,30 @@ REPO = Path(__file__).resolve().parents[1]
 ORDER = ("core", "solvers", "experiments", "tools", "cli")
 
 LAYERS: dict[str, str] = {
-    # core: the model, the contracts and the registry (which names solver classes by string, lazily)
     "mrtpp": "core",  # the package itself (its __version__)
-    "mrtpp.errors": "core",
-    "mrtpp.geometry": "core",
-    "mrtpp.maps.*": "core",
+    "mrtpp.core.*": "core",  # the model, the contracts, the registries
+    "mrtpp.maps.*": "core",  # polygon maps, geometry kernels, occupancy grids
     "mrtpp.planning.*": "core",  # the planner contract, collision model, smoothing, audit, query files
-    "mrtpp.problem": "core",
-    "mrtpp.bounds": "core",
-    "mrtpp.costs": "core",
-    "mrtpp.scenario": "core",
-    "mrtpp.families": "core",
-    "mrtpp.provenance": "core",
-    "mrtpp.solver": "core",
-    "mrtpp.registry": "core",
-    "mrtpp.best_known": "core",
-    "mrtpp.data_files": "core",
-    "mrtpp.digests": "core",
-    "mrtpp.paper_figures": "core",
-    "mrtpp.files": "core",
-    "mrtpp.formats.*": "core",  # instance files of other formats (TSPLIB, mTSP) as problems
-    # solvers: the methods, the paper's and the baselines
-    "mrtpp.planning.ovs": "solvers",
-    "mrtpp.auction": "solvers",
-    "mrtpp.auction_bids": "solvers",
-    "mrtpp.local_search": "solvers",
-    "mrtpp.hgs": "solvers",
-    "mrtpp.neural.*": "solvers",
-    "baselines": "solvers",
-    "baselines.paths.*": "solvers",
-    "baselines.tasks.*": "solvers",
-    # experiments: the benchmark harness and the studies
-    "mrtpp.bench.*": "experiments",
-    "mrtpp.bench.study": "experiments",  # the study protocol and the registry of kinds (classes named by string)
-    # tools: what reads the experiments' results or times them
-    "mrtpp.report.*": "tools",
-    "mrtpp.perf.*": "tools",
-    "mrtpp.studies.*": "tools",  # each study kind: runs its experiment (bench) and writes its report (report)
-    # the command line
-    "mrtpp.cli": "cli",
+    "mrtpp.sources.*": "core",  # instance sources: draws, families, file formats, cost matrices
+    "mrtpp.methods.*": "solvers",  # our methods: OVS, the auction and what is built on it
+    "mrtpp.baselines.*": "solvers",  # every method they are compared with
+    "mrtpp.harness.*": "experiments",  # grids, process isolation, one solve, one matrix
+    "mrtpp.store.*": "experiments",  # the results store, study records, best-knowns, published values
+    "mrtpp.experiments.*": "experiments",  # the experiments of the studies that are not grids
+    "mrtpp.report.*": "tools",  # tables and plots from stored results
+    "mrtpp.perf.*": "tools",  # timing workloads side by side
+    "mrtpp.studies.*": "tools",  # each study kind: its experiment (experiments/harness), its report (report)
     "mrtpp.cli.*": "cli",
-    "mrtpp.__main__": "cli",
-    "mrtpp.neural.cli": "cli",
+    "mrtpp.__main__": "cli",  # the entry point of python -m mrtpp
 }
-"""Each module's layer: a module name, or ``package.*`` for a package and everything in it. The most
-specific row wins; each row is one package of the cycle check."""
+"""Each folder's layer (``package.*``: the package and everything in it). The most specific row wins;
+each row is one package of the cycle check."""
 
 FORBIDDEN: dict[tuple[str, str], str] = {
-    ("mrtpp.neural.*", "baselines.*"): "the encoder is below the planner that runs it (baselines.paths.neural_astar); "
-                                       "its training lives beside the planner, in baselines.paths.neural_astar_train",
-    ("baselines.tasks.*", "baselines.paths.*"): "task solvers see cost matrices only, never a path planner",
-    ("baselines.paths.*", "baselines.tasks.*"): "path planners know nothing of tasks",
-    ("mrtpp.auction", "mrtpp.local_search"): "the proposed method does not depend on what is built on it",
-    ("mrtpp.auction", "baselines.*"): "the proposed method does not depend on its baselines",
+    ("mrtpp.baselines.tasks.*", "mrtpp.baselines.paths.*"): "task solvers see cost matrices only, never a path planner",
+    ("mrtpp.baselines.paths.*", "mrtpp.baselines.tasks.*"): "path planners know nothing of tasks",
+    ("mrtpp.methods.auction", "mrtpp.methods.local_search"): "the proposed method does not depend on what is built on it",
+    ("mrtpp.methods.*", "mrtpp.baselines.*"): "our methods do not depend on their baselines",
     ("mrtpp.report.*", "mrtpp.perf.*"): "the two tools are independent",
     ("mrtpp.perf.*", "mrtpp.report.*"): "the two tools are independent",
     ("mrtpp.report.*", "mrtpp.studies.*"): "reports read stored results; the studies call them, not the reverse",
@@ -81,11 +54,11 @@ FORBIDDEN: dict[tuple[str, str], str] = {
 """``(importer, imported): reason``: imports between packages of one layer that are not allowed."""
 
 METHOD_REUSE: dict[tuple[str, str], frozenset[str]] = {
-    ("baselines.*", "mrtpp.auction"): frozenset({"AuctionSolver", "run_auction", "BID_SIGNATURE"}),
-    ("baselines.*", "mrtpp.local_search"): frozenset({"AuctionLSSolver"}),
+    ("mrtpp.baselines.*", "mrtpp.methods.auction"): frozenset({"AuctionSolver", "run_auction", "BID_SIGNATURE"}),
+    ("mrtpp.baselines.*", "mrtpp.methods.local_search"): frozenset({"AuctionLSSolver"}),
 }
 """What a baseline may import from the proposed method: the method itself (LRCA runs the auction's loop,
-``optimal`` starts from its routes). Generic helpers come from the contract, :mod:`mrtpp.solver`."""
+``optimal`` starts from its routes). Generic helpers come from the contract, :mod:`mrtpp.core.solver`."""
 
 
 def matches(pattern: str, module: str) -> bool:
@@ -109,9 +82,8 @@ def module_name(path: Path, root: Path) -> str:
 
 
 def source_modules(root: Path = REPO) -> dict[str, Path]:
-    """Every module of ``mrtpp`` and ``baselines``, by name."""
-    files = [p for top in ("mrtpp", "baselines") for p in sorted((root / top).rglob("*.py"))
-             if "__pycache__" not in p.parts]
+    """Every module of the ``mrtpp`` package, by name."""
+    files = [p for p in sorted((root / "mrtpp").rglob("*.py")) if "__pycache__" not in p.parts]
     return {module_name(p, root): p for p in files}
 
 
@@ -171,7 +143,7 @@ def violations(modules: dict[str, Path], root: Path = REPO) -> list[str]:
                     extra = sorted(set(names or ["(the whole module)"]) - allowed)
                     if extra:
                         problems.append(f"{at}: {module} imports {', '.join(extra)} from {target}: only the method "
-                                        f"itself ({', '.join(sorted(allowed))}); generic helpers are in mrtpp.solver")
+                                        f"itself ({', '.join(sorted(allowed))}); generic helpers are in mrtpp.core.solver")
             if target_row != row:
                 edges.setdefault((row, target_row), []).append(at)
     problems += package_cycles(edges)
@@ -222,7 +194,7 @@ def package_cycles(edges: dict[tuple[str, str], list[str]]) -> list[str]:
 
 def test_every_module_keeps_to_its_layer():
     modules = source_modules()
-    assert "mrtpp.solver" in modules and "baselines.tasks.lrca" in modules
+    assert "mrtpp.core.solver" in modules and "mrtpp.baselines.tasks.lrca" in modules
     problems = violations(modules)
     assert not problems, "\n".join(problems)
 
@@ -244,38 +216,53 @@ def write_tree(root: Path, files: dict[str, str]) -> dict[str, Path]:
 def test_the_check_sees_imports_inside_functions_relative_ones_and_cycles(tmp_path):
     modules = write_tree(tmp_path, {
         "mrtpp/__init__.py": "",
-        "mrtpp/errors.py": "",
-        "mrtpp/solver.py": "def f():\n    from mrtpp.bench import config\n",
-        "mrtpp/bench/__init__.py": "",
-        "mrtpp/bench/config.py": "from ..report import build\n",
+        "mrtpp/core/__init__.py": "",
+        "mrtpp/core/errors.py": "",
+        "mrtpp/core/solver.py": "def f():\n    from mrtpp.harness import config\n",
+        "mrtpp/harness/__init__.py": "",
+        "mrtpp/harness/config.py": "from ..report import build\n",
         "mrtpp/report/__init__.py": "",
-        "mrtpp/report/build.py": "import mrtpp.errors\n",
-        "mrtpp/neural/__init__.py": "",
-        "mrtpp/neural/encoder.py": "from baselines.paths.grid import GridPlanner\n",
-        "mrtpp/auction.py": "",
+        "mrtpp/report/build.py": "import mrtpp.core.errors\n",
+        "mrtpp/methods/__init__.py": "",
+        "mrtpp/methods/auction.py": "",
+        "mrtpp/methods/hgs.py": "from mrtpp.baselines.tasks import lrca\n",
         "mrtpp/mystery.py": "",
-        "baselines/__init__.py": "",
-        "baselines/paths/__init__.py": "",
-        "baselines/paths/grid.py": "from mrtpp.neural import encoder\n",
-        "baselines/tasks/__init__.py": "",
-        "baselines/tasks/lrca.py": "from mrtpp.auction import run_auction, check_compat\n",
+        "mrtpp/sources/__init__.py": "",
+        "mrtpp/sources/costs.py": "from mrtpp.planning import base\n",
+        "mrtpp/planning/__init__.py": "",
+        "mrtpp/planning/base.py": "from mrtpp.sources.costs import build\n",
+        "mrtpp/baselines/__init__.py": "",
+        "mrtpp/baselines/paths/__init__.py": "",
+        "mrtpp/baselines/paths/grid.py": "",
+        "mrtpp/baselines/tasks/__init__.py": "",
+        "mrtpp/baselines/tasks/lrca.py": "from mrtpp.methods.auction import run_auction, check_compat\n"
+                                          "from mrtpp.baselines.paths import grid\n",
     })
     problems = violations(modules, tmp_path)
-    assert any(p.startswith("mrtpp/solver.py:2: mrtpp.solver (core) imports mrtpp.bench.config") for p in problems)
-    assert any(p.startswith("mrtpp/bench/config.py:1: mrtpp.bench.config (experiments) imports mrtpp.report.build")
+    assert any(p.startswith("mrtpp/core/solver.py:2: mrtpp.core.solver (core) imports mrtpp.harness.config") for p in problems)
+    assert any(p.startswith("mrtpp/harness/config.py:1: mrtpp.harness.config (experiments) imports mrtpp.report.build")
                for p in problems)
-    assert any(p.startswith("mrtpp/neural/encoder.py:1: mrtpp.neural.encoder imports baselines.paths.grid: the "
-                            "encoder is below") for p in problems)
-    assert any(p.startswith("baselines/paths/grid.py:1: baselines.paths.* imports mrtpp.neural.*, a cycle")
+    assert any(p.startswith("mrtpp/methods/hgs.py:1: mrtpp.methods.hgs imports mrtpp.baselines.tasks.lrca: our methods")
                for p in problems)
-    assert any(p.startswith("baselines/tasks/lrca.py:1: baselines.tasks.lrca imports check_compat from mrtpp.auction")
+    assert any(p.startswith("mrtpp/baselines/tasks/lrca.py:2: mrtpp.baselines.tasks.lrca imports "
+                            "mrtpp.baselines.paths.grid: task solvers see cost matrices only") for p in problems)
+    assert any(p.startswith("mrtpp/planning/base.py:1: mrtpp.planning.* imports mrtpp.sources.*, a cycle")
                for p in problems)
+    assert any(p.startswith("mrtpp/baselines/tasks/lrca.py:1: mrtpp.baselines.tasks.lrca imports check_compat from "
+                            "mrtpp.methods.auction") for p in problems)
     assert any(p.startswith("mrtpp/mystery.py:1: module mrtpp.mystery has no layer") for p in problems)
     assert not any("report/build.py" in p for p in problems)
 
 
-@pytest.mark.parametrize("module, layer", [("mrtpp.planning.ovs", "solvers"), ("mrtpp.planning.base", "core"),
-                                           ("mrtpp.neural.cli", "cli"), ("mrtpp.neural.encoder", "solvers"),
-                                           ("mrtpp", "core"), ("mrtpp.maps", "core"), ("mrtpp.bench", "experiments")])
+def test_the_package_root_holds_no_module():
+    """Every module lives in the folder of its layer; the root has only ``__init__`` and ``__main__``."""
+    root = sorted(p.name for p in (REPO / "mrtpp").glob("*.py"))
+    assert root == ["__init__.py", "__main__.py"]
+
+
+@pytest.mark.parametrize("module, layer", [("mrtpp.methods.ovs", "solvers"), ("mrtpp.planning.base", "core"),
+                                           ("mrtpp.cli.neural_astar", "cli"),
+                                           ("mrtpp.baselines.paths.neural_astar.encoder", "solvers"),
+                                           ("mrtpp", "core"), ("mrtpp.maps", "core"), ("mrtpp.harness", "experiments")])
 def test_the_most_specific_row_wins(module, layer):
     assert LAYERS[row_of(module)] == layer

@@ -14,9 +14,9 @@ import pytest
 
 from mrtpp.maps import load_map
 from mrtpp.planning.base import declared as planner_declared
-from mrtpp.problem import Problem, evaluate, load_problem
-from mrtpp.solver import NO_CONVERGENCE, declared
-from tests.conftest import REPO
+from mrtpp.core.problem import Problem, evaluate, load_problem
+from mrtpp.core.solver import NO_CONVERGENCE, declared
+from repo_paths import REPO
 
 EXAMPLES = REPO / "examples"
 SOLVER = "mine=my_solver:InsertionSolver"

@@ -7,11 +7,12 @@ import tomllib
 from pathlib import Path, PurePosixPath
 
 import mrtpp
-from mrtpp.bench import config, paths
-from mrtpp.data_files import SCENARIO_DIR
+from mrtpp.harness import config
+from mrtpp.experiments import paths
+from mrtpp.core.data import SCENARIO_DIR
 from mrtpp.maps import MAPS_DIR, load_map
 from mrtpp.report.vs_paper import PAPER_DIR, load_paper_fig3
-from tests.conftest import REPO
+from repo_paths import REPO
 
 
 def declared(relative: str, globs: list[str]) -> bool:

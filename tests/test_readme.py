@@ -3,7 +3,7 @@ pointing at a file of the repository."""
 
 import re
 
-from tests.conftest import REPO
+from repo_paths import REPO
 
 README = (REPO / "README.md").read_text()
 

@@ -23,7 +23,7 @@ import re
 import subprocess
 from pathlib import Path
 
-from tests.conftest import REPO
+from repo_paths import REPO
 
 TEXT_SUFFIXES = {".py", ".md", ".toml", ".cfg", ".txt", ".yml", ".yaml", ".cff", ".sh"}
 TEXT_NAMES = {"Makefile", "LICENSE"}

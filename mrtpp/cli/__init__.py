@@ -3,7 +3,7 @@
 Each command parses its options, calls the library and prints what comes back; the work is in ``bench/``,
 ``report/``, ``perf/``, ``studies/`` and the core modules (docs/architecture.md). One module per group of
 commands: :mod:`~mrtpp.cli.maps`, :mod:`~mrtpp.cli.solve`, :mod:`~mrtpp.cli.studies`,
-:mod:`~mrtpp.cli.best_known`, :mod:`~mrtpp.cli.perf` and :mod:`mrtpp.neural.cli`; :mod:`~mrtpp.cli.ui` is
+:mod:`~mrtpp.cli.best_known`, :mod:`~mrtpp.cli.perf` and :mod:`mrtpp.cli.neural_astar`; :mod:`~mrtpp.cli.ui` is
 what they share, :mod:`~mrtpp.cli.plain` how their help shows (``-h``, plain metavars).
 """
 
@@ -14,9 +14,8 @@ import sys
 import typer
 
 from mrtpp.cli.app import app
-from mrtpp.cli import solve, studies, perf, maps, best_known  # noqa: F401,I001 (each registers its commands, in --help order)
-from mrtpp.neural import cli as neural_cli  # noqa: F401 (registers neural-astar's commands)
-from mrtpp.errors import InputError
+from mrtpp.cli import solve, studies, perf, maps, best_known, neural_astar  # noqa: F401,I001 (each registers its commands, in --help order)
+from mrtpp.core.errors import InputError
 
 
 def _print_version(value: bool) -> None:

@@ -1,5 +1,5 @@
 """The ``mrtpp`` application and its command groups; the commands are registered by the modules of
-:mod:`mrtpp.cli` and by :mod:`mrtpp.neural.cli`, in the order ``--help`` lists them. Every group is a
+:mod:`mrtpp.cli` and by :mod:`mrtpp.cli.neural_astar`, in the order ``--help`` lists them. Every group is a
 :class:`~mrtpp.cli.plain.PlainTyper`: ``-h`` and ``--help``, plain metavars."""
 
 from __future__ import annotations

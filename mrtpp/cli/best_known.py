@@ -31,8 +31,8 @@ def best_known_improve(
     best_known_file: Optional[Path] = typer.Option(None, "--best-known", show_default=BK_DEFAULT, help=BK_HELP),
 ) -> None:
     """Spend long budgets of the strongest anytime solvers to lower the stored best-known solutions."""
-    from mrtpp.bench.executors import check_workers
-    from mrtpp.bench.improve import improve_registry, improvement_grid
+    from mrtpp.harness.executors import check_workers
+    from mrtpp.experiments.improve import improve_registry, improvement_grid
     from mrtpp.studies.grid import executor_for
 
     config = improvement_grid(spec, trials=trials, budget_s=budget_s, seeds=solver_seeds, map_spec=map_spec,

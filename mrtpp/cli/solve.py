@@ -37,8 +37,8 @@ def matrix(
                                             "its workers (the same matrices)."),
 ) -> None:
     """Draw (or read) an instance and build its robot-task, task-task and task-robot cost matrices."""
-    from mrtpp.bench.executors import check_workers
-    from mrtpp.bench.matrix import matrix_job
+    from mrtpp.harness.executors import check_workers
+    from mrtpp.harness.matrix import matrix_job
 
     check_workers(matrix_workers, "--matrix-workers")
     job = matrix_job(map_spec, instance_spec, seed=seed, planner=planner, robot_radius_m=robot_radius_m, compat=compat,
@@ -64,7 +64,7 @@ def paths(
     The expansions column is the number of nodes a node search (astar, jps, neural-astar) expanded,
     empty for the other planners.
     """
-    from mrtpp.bench.queries import case_summaries, plan_cases, write_case_rows
+    from mrtpp.harness.queries import case_summaries, plan_cases, write_case_rows
     from mrtpp.maps import load_map
     from mrtpp.planning.cases import load_path_cases
 
@@ -102,7 +102,7 @@ def plan(
                                             help="mrtpp-solution/1 file to write."),
 ) -> None:
     """Solve one problem with one task solver and evaluate the routes with the one evaluator."""
-    from mrtpp.bench.plan import SolveFailed, plan_problem
+    from mrtpp.harness.plan import SolveFailed, plan_problem
 
     try:
         planned = plan_problem(problem_file, solver, compat=compat, time_limit_s=time_limit_s, budget_s=budget_s,
@@ -137,7 +137,7 @@ def convert(
                                                  help="Route length per robot."),
 ) -> None:
     """Convert an instance file of another format into an mrtpp-problem/1 file (mrtpp plan, grids)."""
-    from mrtpp.formats import convert as convert_file
+    from mrtpp.sources.formats import convert as convert_file
 
     ids = [int(item) for item in csv_list(depots)] if depots else None
     problem = convert_file(instance_file, out_file, robots=robots, depots=ids[0] if ids and len(ids) == 1 else ids,
@@ -150,11 +150,11 @@ def bounds(
     problem_files: list[Path] = typer.Argument(..., metavar="FILE...", help="Problem files of any format "
                                                "mrtpp reads (mrtpp-problem/1, TSPLIB with one robot, mTSP)."),
 ) -> None:
-    """Every lower bound on the largest route of each problem (mrtpp/bounds.py).
+    """Every lower bound on the largest route of each problem (mrtpp/core/bounds.py).
 
     The farthest round trip, the matching bound, the depot-forest bound and the best of them."""
-    from mrtpp.bounds import lower_bounds
-    from mrtpp.formats import read_instance
+    from mrtpp.core.bounds import lower_bounds
+    from mrtpp.sources.formats import read_instance
 
     rows = []
     for path in problem_files:

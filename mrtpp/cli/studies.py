@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from mrtpp.bench.study import read_scenario
+from mrtpp.core.study import read_scenario
 from mrtpp.cli.app import app, store_app
 from mrtpp.cli.ui import BK_DEFAULT, BK_HELP, CliUi, console, csv_list, exit_with, out
 
@@ -63,7 +63,7 @@ def bench(
     in the same results folder, named after what differs (bench-T200R50-medium-limit60s); trials and
     solvers extend the grid.
     """
-    from mrtpp.bench.config import bench_grid
+    from mrtpp.harness.config import bench_grid
 
     config, defaults, note = bench_grid(spec, trials=trials, solvers=solvers, map=map_spec, planner=planner,
                                         time_limit_s=time_limit_s, budget_s=budget_s, max_tasks=max_tasks,
@@ -115,7 +115,7 @@ def reproduce(
 
     The scenario file's kind (grid, scaling, anytime, paths) names the study that runs it; an option
     its kind does not take is an error."""
-    from mrtpp.bench.study import ReproduceOptions, reproduce_study
+    from mrtpp.core.study import ReproduceOptions, reproduce_study
 
     command = "mrtpp reproduce " + " ".join(sys.argv[sys.argv.index("reproduce") + 1:]) \
         if "reproduce" in sys.argv else None
@@ -140,12 +140,12 @@ def report(
     The gaps to the best-known come from the registry (--best-known) merged with the store's own table,
     and the merge is written back to the registry.
     """
-    from mrtpp.bench.verify import verify_grids
+    from mrtpp.experiments.verify import verify_grids
     from mrtpp.report.build import rebuild_grid, report_store
 
-    from mrtpp.bench.store import ResultsStore
-    from mrtpp.best_known import registry_published
-    from mrtpp.studies import rebuild_studies
+    from mrtpp.store.results import ResultsStore
+    from mrtpp.store.best_known import registry_published
+    from mrtpp.studies.common import rebuild_studies
 
     grids, rows, known, line = report_store(results_dir, best_known_file)
     out.print(line)
@@ -173,7 +173,7 @@ def store_upgrade(
 
     An older store's schema, the JSON-lines records of the scaling and anytime studies and the paths
     study's per-map tables all go into runs.sqlite."""
-    from mrtpp.bench.upgrade import upgrade_folder
+    from mrtpp.store.upgrade import upgrade_folder
 
     for line in upgrade_folder(results_dir):
         out.print(line)

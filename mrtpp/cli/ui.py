@@ -1,5 +1,5 @@
 """What every command shares: the two consoles (notes on stderr, results on stdout), progress bars, tables,
-the :class:`mrtpp.bench.study.StudyUi` of the command line, and the help text and default of ``--best-known``."""
+the :class:`mrtpp.core.study.StudyUi` of the command line, and the help text and default of ``--best-known``."""
 
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ def print_table(title: str, columns, rows, no_wrap: bool = False) -> None:
 
 
 class CliUi:
-    """The :class:`mrtpp.bench.study.StudyUi` of the command line: notes on stderr, lines and tables on stdout."""
+    """The :class:`mrtpp.core.study.StudyUi` of the command line: notes on stderr, lines and tables on stdout."""
 
     note = staticmethod(console.print)
     say = staticmethod(out.print)

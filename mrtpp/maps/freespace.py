@@ -10,7 +10,7 @@ from __future__ import annotations
 import shapely
 from shapely.geometry import Polygon, box
 
-from mrtpp.geometry import offset_polygon
+from mrtpp.maps.geometry import offset_polygon
 from mrtpp.maps.model import PolygonMap, shapely_polygons
 
 MITRE_LIMIT = 100.0
@@ -34,7 +34,7 @@ def free_area_fraction(pmap: PolygonMap) -> float:
 def inflated_obstacles(pmap: PolygonMap, distance_m: float) -> list[Polygon]:
     """Every obstacle offset outward by ``distance_m`` with mitred corners (Section IV-A inflation).
 
-    The vertices are :func:`mrtpp.geometry.offset_polygon`, i.e. exactly the planners' collision
+    The vertices are :func:`mrtpp.maps.geometry.offset_polygon`, i.e. exactly the planners' collision
     polygons; where that offset folds over itself (a notch narrower than twice the distance), the
     region is taken from shapely's mitred buffer instead, which resolves the fold.
     """

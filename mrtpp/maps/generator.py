@@ -13,7 +13,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from mrtpp.errors import InputError
+from mrtpp.core.errors import InputError
 from mrtpp.maps.freespace import MITRE_LIMIT
 from mrtpp.maps.model import BUILTIN_SEEDS, PolygonMap
 

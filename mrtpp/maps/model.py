@@ -20,8 +20,8 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from mrtpp.data_files import SCENARIO_DIR
-from mrtpp.errors import InputError, shown
+from mrtpp.core.data import SCENARIO_DIR
+from mrtpp.core.errors import InputError, shown
 
 FORMAT = "mrtpp-map/1"
 MAPS_DIR = SCENARIO_DIR / "maps"

@@ -24,7 +24,7 @@ from typing import Callable
 
 import numpy as np
 
-from mrtpp.errors import InputError
+from mrtpp.core.errors import InputError
 from mrtpp.perf.workers import Samples
 
 PERF_FORMAT = "mrtpp-perf/2"

@@ -44,11 +44,11 @@ def _digest(values) -> str:
 
 def workloads() -> list:
     """Every large workload, in measuring order (each prepares its inputs lazily, in the tree under test)."""
-    from mrtpp.costs import build_cost_matrices
+    from mrtpp.sources.costs import build_cost_matrices
     from mrtpp.maps import load_map
-    from mrtpp.problem import Problem, Solution, evaluate
-    from mrtpp.registry import task_solver
-    from mrtpp.scenario import draw_instance
+    from mrtpp.core.problem import Problem, Solution, evaluate
+    from mrtpp.core.registry import task_solver
+    from mrtpp.sources.scenario import draw_instance
 
     Workload = _workload_class()
     pmap = load_map("large")

@@ -14,9 +14,9 @@ import tempfile
 from pathlib import Path
 
 import mrtpp
-from mrtpp.errors import InputError
+from mrtpp.core.errors import InputError
 
-CODE_PATHS = ("mrtpp", "baselines", "pyproject.toml")  # what decides the measured code
+CODE_PATHS = ("mrtpp", "pyproject.toml")  # what decides the measured code
 _MARKER = ".mrtpp-perf-tree"
 
 

@@ -13,12 +13,12 @@ from pathlib import Path
 from typing import Callable
 
 import mrtpp
-from mrtpp.errors import InputError
+from mrtpp.core.errors import InputError
 from mrtpp.perf import large as large_workloads, revisions
 from mrtpp.perf.check import (BASELINE, DEFAULT_TOLERANCE, TESTED, Baseline, check, confirm_slowdowns,
                               result_document, save_baseline, summarise)
 from mrtpp.perf.workers import Samples, check_trees, measure
-from mrtpp.provenance import machine, versions
+from mrtpp.core.provenance import machine, versions
 
 
 @dataclass
@@ -167,8 +167,8 @@ def _quality_only(quick: bool, baseline: Baseline, reason: str, say: Callable[[s
 
 def inflation_report(progress: Callable[[str], None] | None = None) -> list[str]:
     """``mrtpp perf --inflation``: the T200R20 perf problem (:func:`mrtpp.perf.workloads.perf_problem`) solved
-    alone and beside a busy search (:func:`mrtpp.bench.inflation.measure_inflation`); one line per solver."""
-    from mrtpp.bench.inflation import inflation_lines, measure_inflation
+    alone and beside a busy search (:func:`mrtpp.experiments.inflation.measure_inflation`); one line per solver."""
+    from mrtpp.experiments.inflation import inflation_lines, measure_inflation
     from mrtpp.perf.workloads import perf_problem
 
     problem = perf_problem()

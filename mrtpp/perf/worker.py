@@ -1,7 +1,7 @@
 """One side of ``mrtpp perf``: the perf workloads of one source tree, timed on request.
 
 Run as a script (``python -P perf_worker.py``) with the tree under test first on ``PYTHONPATH``, so that
-``mrtpp`` and ``baselines`` are imported from that tree and nothing else: the working tree, or a revision
+``mrtpp`` and ``mrtpp.baselines`` are imported from that tree and nothing else: the working tree, or a revision
 extracted from git (:mod:`mrtpp.perf.revisions`). The script itself uses only the standard library and
 the tree's ``workloads()`` (``mrtpp.perf.workloads``, or ``mrtpp.perf_workloads`` in revisions before the
 perf package), so one driver can time revisions older than itself; with ``$MRTPP_PERF_WORKLOADS_FILE``
@@ -35,7 +35,7 @@ def _isolate() -> None:
 
 
 def _foreign_modules(root: str) -> list[str]:
-    """The loaded ``mrtpp`` and ``baselines`` modules that do not come from ``root``."""
+    """The loaded ``mrtpp`` (and, in revisions before one package, ``baselines``) modules that do not come from ``root``."""
     found = []
     for name, module in list(sys.modules.items()):
         if name.split(".")[0] in ("mrtpp", "baselines"):

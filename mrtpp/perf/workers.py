@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from mrtpp.errors import InputError
+from mrtpp.core.errors import InputError
 from mrtpp.perf.worker import WORKLOADS_FILE_ENV
 
 WORKER_SCRIPT = Path(__file__).with_name("worker.py")

@@ -58,15 +58,15 @@ def _free_pairs(model, pmap, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]
 
 def perf_problem(spec: str = "T200R20", workers: int | None = None, pmap=None):
     """The perf instance ``spec`` (seed :data:`PERF_SEED`, the built-in large map or ``pmap``) as a
-    :class:`~mrtpp.problem.Problem` with exact matrices built by ``workers`` processes (default: every core).
+    :class:`~mrtpp.core.problem.Problem` with exact matrices built by ``workers`` processes (default: every core).
 
     ``mrtpp perf --inflation`` solves the T200R20 one; the workloads build theirs with one worker (the same
     matrices).
     """
-    from mrtpp.costs import build_cost_matrices
+    from mrtpp.sources.costs import build_cost_matrices
     from mrtpp.maps import load_map
-    from mrtpp.problem import Problem
-    from mrtpp.scenario import draw_instance
+    from mrtpp.core.problem import Problem
+    from mrtpp.sources.scenario import draw_instance
 
     pmap = load_map("large") if pmap is None else pmap
     instance = draw_instance(pmap, spec, PERF_SEED)
@@ -77,18 +77,18 @@ def perf_problem(spec: str = "T200R20", workers: int | None = None, pmap=None):
 
 def workloads() -> list[Workload]:
     """Every workload, in measuring order (each prepares its own inputs lazily)."""
-    from baselines.paths.visgraph import VisibilityGraphPlanner
-    from mrtpp.bench.config import BenchConfig, Group, SolverEntry
-    from mrtpp.bench.executors import LocalExecutor
-    from mrtpp.bench.runner import Job, make_row
-    from mrtpp.bench.store import ResultsStore
-    from mrtpp.costs import build_cost_matrices
+    from mrtpp.baselines.paths.visgraph import VisibilityGraphPlanner
+    from mrtpp.harness.config import BenchConfig, Group, SolverEntry
+    from mrtpp.harness.executors import LocalExecutor
+    from mrtpp.experiments.grid import Job, make_row
+    from mrtpp.store.results import ResultsStore
+    from mrtpp.sources.costs import build_cost_matrices
     from mrtpp.maps import load_map
     from mrtpp.planning.collision import CollisionModel
-    from mrtpp.planning.ovs import OVSPlanner
-    from mrtpp.problem import Problem, Solution, evaluate
-    from mrtpp.registry import task_solver
-    from mrtpp.scenario import draw_instance
+    from mrtpp.methods.ovs import OVSPlanner
+    from mrtpp.core.problem import Problem, Solution, evaluate
+    from mrtpp.core.registry import task_solver
+    from mrtpp.sources.scenario import draw_instance
 
     pmap = load_map("large")
     model = CollisionModel.from_map(pmap)

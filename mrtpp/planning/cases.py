@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from mrtpp.errors import InputError
+from mrtpp.core.errors import InputError
 from mrtpp.maps import PolygonMap
 
 CASES_FORMAT = "mrtpp-path-cases/1"

@@ -1,6 +1,6 @@
 """An independent collision check with shapely, used to audit every planner's output.
 
-It rebuilds the collision polygons with shapely's own mitred buffer (not :mod:`mrtpp.geometry`), so a
+It rebuilds the collision polygons with shapely's own mitred buffer (not :mod:`mrtpp.maps.geometry`), so a
 bug in the planners' collision model cannot hide itself. Touching a collision polygon counts as a
 collision, as in the planners' model (docs/reference-mode.md, 'Collision model').
 """

@@ -12,7 +12,7 @@ from typing import Sequence
 
 import numpy as np
 
-from mrtpp.geometry import (
+from mrtpp.maps.geometry import (
     bisector_offset_polygon,
     convex_vertices,
     flatten_polygons,
@@ -42,7 +42,7 @@ class CollisionModel:
     collision_polygons, waypoint_polygons : per obstacle, (k, 2) arrays in the obstacle's vertex order.
     convex : per obstacle, (k,) bool, convex vertices.
     edge_start, edge_end, edge_obstacle, obstacle_edge_offsets, obstacle_bbox : flat arrays of every
-        collision-polygon edge, see :mod:`mrtpp.geometry`.
+        collision-polygon edge, see :mod:`mrtpp.maps.geometry`.
     waypoints : (W, 2) usable candidates: convex waypoint vertices strictly inside ``bounds``, grouped by
         obstacle in obstacle order, vertex order within an obstacle.
     waypoint_obstacle : (W,) int64, the obstacle of each waypoint.

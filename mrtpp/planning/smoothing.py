@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from mrtpp.geometry import segment_hits_any_edge
+from mrtpp.maps.geometry import segment_hits_any_edge
 
 
 @njit(cache=True)

@@ -1,4 +1,4 @@
-"""Table and picture of quality against time (:mod:`mrtpp.bench.anytime`), from its records only.
+"""Table and picture of quality against time (:mod:`mrtpp.experiments.anytime`), from its records only.
 
 The reference of an instance is its best-known largest route: the shortest of the registry's
 best-known, the published value (literature instances) and every run of the study (``references``
@@ -164,8 +164,8 @@ def write_anytime(results_dir: str | Path, solves: list[dict], provenance: dict,
             f"failure limit {provenance.get('time_limit_s', '?')} s.\n",
             f"Load average (1, 5, 15 min) at the start: {tuple(round(x, 2) for x in provenance.get('load_start', ()))}"
             + (f"; at the end of the solves, from {min(loads)} to {max(loads)}.\n" if loads else ".\n"),
-            "Every distance is recomputed from the routes by `mrtpp.problem.evaluate`. The gap to LB is the "
-            "largest route over the lower bound of `mrtpp.bounds` (valid on non-metric matrices); the gap to BK "
+            "Every distance is recomputed from the routes by `mrtpp.core.problem.evaluate`. The gap to LB is the "
+            "largest route over the lower bound of `mrtpp.core.bounds` (valid on non-metric matrices); the gap to BK "
             "is over the instance's best-known: the shortest of the registry's best-known, the published value "
             "(literature instances) and every run here.\n",
             "## Median gap to the best-known [%] by budget\n", budget_table(table),

@@ -5,19 +5,19 @@ from __future__ import annotations
 from collections import Counter
 from pathlib import Path
 
-from mrtpp import registry
-from mrtpp.bench.config import BenchConfig, config_from_dict, grid_rows  # grid_rows is the grid's
-from mrtpp.bench.store import ResultsStore
-from mrtpp.best_known import (BestKnown, Published, attribution_line, load_best_known, merge, offer_to_registry,
+from mrtpp.core import registry
+from mrtpp.harness.config import BenchConfig, config_from_dict, grid_rows  # grid_rows is the grid's
+from mrtpp.store.results import ResultsStore
+from mrtpp.store.best_known import (BestKnown, Published, attribution_line, load_best_known, merge, offer_to_registry,
                               reference_lengths, registry_path, registry_published)
-from mrtpp.errors import InputError
-from mrtpp.files import output_path
+from mrtpp.core.errors import InputError
+from mrtpp.core.files import output_path
 from mrtpp.maps import load_map
 from mrtpp.report.plots import plot_groups, plot_routes, plot_tradeoff
 from mrtpp.report.published import write_vs_published
 from mrtpp.report.spread import write_spread
-from mrtpp.families import PAPER_FAMILY, draw_family
-from mrtpp.scenario import draw_instance
+from mrtpp.sources.families import PAPER_FAMILY, draw_family
+from mrtpp.sources.scenario import draw_instance
 from mrtpp.report.tables import summarise, write_tables
 from mrtpp.report.vs_paper import write_table1_vs_paper
 
@@ -61,13 +61,13 @@ def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: 
     Also ``<name>-tradeoff.png`` (time against largest route), ``<name>-routes.png`` and, for a grid with
     any of Table I's instances, ``<name>-vs-paper.csv`` and ``.md`` (:mod:`mrtpp.report.vs_paper`); for a
     grid over instance families, ``<name>-spread.csv`` and ``.md`` (:mod:`mrtpp.report.spread`). Every
-    file name is :func:`mrtpp.files.output_path` of ``name``.
+    file name is :func:`mrtpp.core.files.output_path` of ``name``.
 
     ``best_known`` is the best-known table the gaps are taken from (the registry merged with the store,
-    :func:`mrtpp.best_known.offer_to_registry`); the markdown then names who found them
+    :func:`mrtpp.store.best_known.offer_to_registry`); the markdown then names who found them
     (:func:`best_known_attribution`). ``best_known_m`` instead maps problem hashes to best-known largest
     routes (metres) for the gap columns only. With ``published`` values (the registry's), the gap to the
-    best-known is to the shorter of the two (:func:`mrtpp.best_known.reference_lengths`), and
+    best-known is to the shorter of the two (:func:`mrtpp.store.best_known.reference_lengths`), and
     ``<name>-vs-published.csv`` and ``.md`` set the runs beside them (:mod:`mrtpp.report.published`).
     """
     results_dir = Path(results_dir)
@@ -143,7 +143,7 @@ def report_store(results_dir: str | Path, best_known_file: str | Path | None = N
     """``mrtpp report``, first step: the store read, its best-knowns offered to the registry, one line saying so.
 
     Returns ``(grids, rows, best_known, line)``; ``best_known`` is the registry merged with the store's
-    table (:func:`mrtpp.best_known.offer_to_registry`, which writes the merge back).
+    table (:func:`mrtpp.store.best_known.offer_to_registry`, which writes the merge back).
     """
     results_dir = Path(results_dir)
     grids, rows, stored_best = read_store(results_dir, "; run `mrtpp bench` first")

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.patches import Polygon as PolygonPatch, Rectangle  # noqa: E402
 
-from mrtpp.errors import InputError  # noqa: E402
+from mrtpp.core.errors import InputError  # noqa: E402
 from mrtpp.maps import (  # noqa: E402
     ROBOT_RADIUS_M,
     PolygonMap,

@@ -1,6 +1,6 @@
 """The report of the Fig. 3 path experiment: ``paths.csv``, ``paths.md``, ``paths.png`` and the paper comparison.
 
-The experiment (:func:`mrtpp.bench.paths.run_paths_experiment`) runs the queries and returns their
+The experiment (:func:`mrtpp.experiments.paths.run_paths_experiment`) runs the queries and returns their
 summary table; this module writes it out, as :mod:`mrtpp.report.build` does for a benchmark grid.
 """
 
@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from mrtpp.bench.paths import PathsConfig, paths_markdown, plot_paths
-from mrtpp.provenance import machine, versions
+from mrtpp.experiments.paths import PathsConfig, paths_markdown, plot_paths
+from mrtpp.core.provenance import machine, versions
 from mrtpp.report.vs_paper import write_paths_vs_paper
 
 

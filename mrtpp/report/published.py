@@ -1,6 +1,6 @@
 """Runs against published values: ``<grid>-vs-published.csv`` and ``.md`` (the literature's best results).
 
-For every stored run of an instance with a published value (:class:`mrtpp.best_known.Published`, in the
+For every stored run of an instance with a published value (:class:`mrtpp.store.best_known.Published`, in the
 instance's own length unit, not km): the largest route, its gap to the published value and to the
 lower bound, in percent. The markdown has one line per instance and one column per solver (mean over the
 trials), the lower bound and the gap of the published value over it, and names every run that is
@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrtpp.best_known import Published
-from mrtpp.files import output_path
+from mrtpp.store.best_known import Published
+from mrtpp.core.files import output_path
 
 COLUMNS = ["instance", "solver", "trials", "published", "largest_mean", "gap_published_pct_mean",
            "gap_lb_pct_mean", "lower_bound", "ahead_of_published", "infeasible", "failed"]
@@ -61,7 +61,7 @@ def published_markdown(table: pd.DataFrame, name: str, sources: list[str]) -> st
     solvers = list(dict.fromkeys(table["solver"]))
     lines = [f"# {name}: against the best published results\n",
              "Largest route (the instance's length unit) and its gap to the best published value; "
-             "the lower bound is `mrtpp.bounds.lower_bound_m`, and its column gives the gap of the "
+             "the lower bound is `mrtpp.core.bounds.lower_bound_m`, and its column gives the gap of the "
              "published value over it. Bold: ahead of the published value.\n",
              "| instance | best published | lower bound (gap) | " + " | ".join(f"`{s}`" for s in solvers) + " |",
              "|---|---|---|" + "---|" * len(solvers)]

@@ -1,4 +1,4 @@
-"""Tables and the log-log picture of the scaling study (:mod:`mrtpp.bench.scaling`), from its records only.
+"""Tables and the log-log picture of the scaling study (:mod:`mrtpp.experiments.scaling`), from its records only.
 
 - :func:`scaling_table`: one row per size and solver (OVS matrices): solve time, largest route, gaps to
   the lower bound and to the best known (the least feasible largest route of the study for that draw),
@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from mrtpp.bench.scaling import COMPARE_SOLVERS, growth_exponent  # noqa: E402
+from mrtpp.experiments.scaling import COMPARE_SOLVERS, growth_exponent  # noqa: E402
 
 SIZE_COLUMNS = ["ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb", "problem_time_s",
                 "problem_peak_rss_mb"]
@@ -135,8 +135,8 @@ def builder_times(records: list[dict]) -> pd.DataFrame:
 
 def budgeted_solvers(solvers, budget_s: float | None) -> dict[str, float]:
     """The anytime solvers among ``solvers`` (their time is the search budget, not a growth), with it."""
-    from mrtpp import registry
-    from mrtpp.solver import declared
+    from mrtpp.core import registry
+    from mrtpp.core.solver import declared
 
     if budget_s is None:
         return {}
@@ -251,7 +251,7 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
         "## Solves\n\n" + markdown(shown, {"time_s_mean": 4, "dist_km_mean": 2, "lb_km": 2, "gap_pct_mean": 2,
                                                 "best_known_km": 2, "gap_best_known_pct_mean": 2,
                                                 "solve_peak_rss_mb": 0, "coordinator_rss_mb": 0}),
-        "Gaps in %: to the lower bound (`mrtpp.bounds.lower_bound_m`) and to the best known (the least feasible "
+        "Gaps in %: to the lower bound (`mrtpp.core.bounds.lower_bound_m`) and to the best known (the least feasible "
         "largest route of this study for the draw). A solver whose run is not ok is not run at larger sizes "
         "(`skipped`). Solve peak: peak resident memory of the solver's process, which starts as a fork of the "
         "coordinator and so includes what the coordinator held then (`coordinator_rss_mb`). An anytime solver "

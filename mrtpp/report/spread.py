@@ -1,6 +1,6 @@
 """How far apart the solvers are, instance by instance: ``<grid>-spread.csv`` and ``.md``.
 
-For a grid over instance families (:mod:`mrtpp.families`) the question is whether an instance set can
+For a grid over instance families (:mod:`mrtpp.sources.families`) the question is whether an instance set can
 tell solvers apart. Per instance (one line per group and instance of the summary of
 :func:`mrtpp.report.tables.summarise`): the lower bound, the best-known, how far the best-known is
 above the bound (what the bound leaves open), each solver's mean gap to the best-known, and the
@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrtpp.files import output_path
+from mrtpp.core.files import output_path
 
 
 def spread_table(table: pd.DataFrame) -> pd.DataFrame:

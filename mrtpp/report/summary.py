@@ -10,9 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from mrtpp.bench.config import BenchConfig, grid_rows
-from mrtpp.bench.store import ResultsStore
-from mrtpp.best_known import BestKnown, offer_to_registry, reference_lengths, registry_published
+from mrtpp.harness.config import BenchConfig, grid_rows
+from mrtpp.store.results import ResultsStore
+from mrtpp.store.best_known import BestKnown, offer_to_registry, reference_lengths, registry_published
 from mrtpp.report.build import build_report
 from mrtpp.report.tables import summarise
 
@@ -39,7 +39,7 @@ class GridSummary:
 
 def grid_summary(name: str, config: BenchConfig, rows: list[dict], reference_m: dict[str, float]) -> GridSummary:
     """The summary of grid ``name`` (``config``) over the store's ``rows``, gaps to the best-known (or
-    published) lengths ``reference_m`` by problem hash (:func:`mrtpp.best_known.reference_lengths`)."""
+    published) lengths ``reference_m`` by problem hash (:func:`mrtpp.store.best_known.reference_lengths`)."""
     table = summarise(grid_rows(config, rows), [e.label for e in config.solvers], config.group_instances(),
                       reference_m)
     cells = [[r.instance, r.solver, str(r.trials), f"{r.time_s_mean:.3g} ± {r.time_s_std:.2g}",
@@ -58,7 +58,7 @@ def finish_grid(name: str, config: BenchConfig, store: ResultsStore, results_dir
                 best_known_file: str | Path | None = None) -> tuple[list[Path], GridSummary, dict[str, BestKnown]]:
     """After a run, on its open store: ``(written, summary, best_known)``.
 
-    The store's best-knowns are offered to the registry (:func:`mrtpp.best_known.offer_to_registry`),
+    The store's best-knowns are offered to the registry (:func:`mrtpp.store.best_known.offer_to_registry`),
     the grid's report is rebuilt with the merge (:func:`mrtpp.report.build.build_report`, the files
     written), and :func:`grid_summary` is taken over every stored row.
     """

@@ -4,9 +4,9 @@ Rules of the paper (Section V-B): a run past its limit, or one that crashed, cou
 penalty distance (stored that way by the runner). Infeasible runs keep their real distances when they
 visit every task once (else the penalty), are counted in their own column and flagged in the markdown
 next to the distance they contribute to; bold marks the best among solvers with no such run.
-The lower bound is :func:`mrtpp.bounds.lower_bound_m` per instance (valid on non-metric matrices); the
+The lower bound is :func:`mrtpp.core.bounds.lower_bound_m` per instance (valid on non-metric matrices); the
 gap is the largest route over that bound, in percent, averaged over the trials. The best-known is the
-least feasible largest route ever stored for the same instance (:mod:`mrtpp.best_known`);
+least feasible largest route ever stored for the same instance (:mod:`mrtpp.store.best_known`);
 ``best_known_km`` is its mean over the trials and ``gap_best_known_pct_mean`` the mean gap to it over the
 runs that are not infeasible (an infeasible run may undercut every feasible one, so it has no such gap).
 Both gaps are of feasible answers against valid references, so neither is ever negative.
@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrtpp.files import output_path
-from mrtpp.scenario import spec_size
+from mrtpp.core.files import output_path
+from mrtpp.sources.scenario import spec_size
 
 COLUMNS = ["group", "instance", "solver", "trials", "time_s_mean", "time_s_std", "dist_km_mean",
            "dist_km_std", "lb_km_mean", "gap_pct_mean", "best_known_km", "gap_best_known_pct_mean", "timeouts",
@@ -195,7 +195,7 @@ def overall_markdown(lines: pd.DataFrame) -> str:
 def write_tables(table: pd.DataFrame, out_dir: str | Path, name: str, footer: str = "") -> tuple[Path, Path]:
     """Write ``<name>.csv`` and ``<name>.md`` under ``out_dir`` (with ``footer`` markdown after the tables).
 
-    File names come from :func:`mrtpp.files.output_path` (the whole grid name, made safe).
+    File names come from :func:`mrtpp.core.files.output_path` (the whole grid name, made safe).
     """
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     csv_path, md_path = output_path(out_dir, name, ".csv"), output_path(out_dir, name, ".md")

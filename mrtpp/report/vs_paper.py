@@ -1,7 +1,7 @@
 """Our runs next to the paper's published figures, and the paper's claims checked on our numbers.
 
 The paper's Table I (Section V-B) and Fig. 3 (Section V-A) are data files in ``mrtpp/scenarios/paper/``,
-read through :mod:`mrtpp.paper_figures`.
+read through :mod:`mrtpp.sources.paper_figures`.
 For a task grid whose instances include Table I's, :func:`write_table1_vs_paper` writes
 ``<grid>-vs-paper.csv`` (per instance and solver: the paper's time and largest route, ours, the
 ratios ours / paper, and whether our mean lies beyond the paper's std) and ``<grid>-vs-paper.md`` (the
@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mrtpp import paper_figures
-from mrtpp.paper_figures import PAPER_DIR  # the paper's data folder, for callers of this module
-from mrtpp.files import output_path
-from mrtpp.scenario import spec_size
+from mrtpp.sources import paper_figures
+from mrtpp.sources.paper_figures import PAPER_DIR  # the paper's data folder, for callers of this module
+from mrtpp.core.files import output_path
+from mrtpp.sources.scenario import spec_size
 
 PROPOSED = paper_figures.proposed_solver()
 """Our name of the paper's proposed method (Table I's "Proposed")."""
@@ -105,7 +105,7 @@ def load_paper_table1(path: str | Path | None = None) -> pd.DataFrame:
 
     Columns ``group, instance, solver, time_s_mean, time_s_std, dist_km_mean, dist_km_std`` (seconds,
     kilometres). ``path`` defaults to ``mrtpp/scenarios/paper/table1.csv``
-    (:func:`mrtpp.paper_figures.table1`).
+    (:func:`mrtpp.sources.paper_figures.table1`).
     """
     return paper_figures.table1(path)
 
@@ -113,7 +113,7 @@ def load_paper_table1(path: str | Path | None = None) -> pd.DataFrame:
 def load_paper_fig3(path: str | Path | None = None) -> pd.DataFrame:
     """The paper's Fig. 3 (Section V-A): ``env, planner, time_ms_mean, length_m_mean`` (ms, metres).
 
-    ``path`` defaults to ``mrtpp/scenarios/paper/fig3.csv`` (:func:`mrtpp.paper_figures.fig3`).
+    ``path`` defaults to ``mrtpp/scenarios/paper/fig3.csv`` (:func:`mrtpp.sources.paper_figures.fig3`).
     """
     return paper_figures.fig3(path)
 
@@ -509,7 +509,7 @@ def write_table1_vs_paper(table: pd.DataFrame, out_dir: str | Path, grid: str,
                           paper: pd.DataFrame | None = None) -> list[Path]:
     """Write ``<grid>-vs-paper.csv`` and ``.md`` under ``out_dir`` when ``table`` has any of Table I's instances.
 
-    File names come from :func:`mrtpp.files.output_path` (the whole grid name, made safe).
+    File names come from :func:`mrtpp.core.files.output_path` (the whole grid name, made safe).
     Returns the paths written, or an empty list for a grid without paper instances (nothing written).
     """
     paper = load_paper_table1() if paper is None else paper
@@ -527,7 +527,7 @@ def write_table1_vs_paper(table: pd.DataFrame, out_dir: str | Path, grid: str,
 
 
 def compare_fig3(paths: pd.DataFrame, paper: pd.DataFrame) -> pd.DataFrame:
-    """Our Fig. 3 summary (:func:`mrtpp.bench.paths.summarise_paths`) beside the paper's, per map and planner.
+    """Our Fig. 3 summary (:func:`mrtpp.experiments.paths.summarise_paths`) beside the paper's, per map and planner.
 
     Columns :data:`FIG3_VS_COLUMNS`; ratios are ours / paper; pairs the paper lacks are left out.
     """

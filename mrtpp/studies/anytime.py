@@ -1,7 +1,7 @@
 """The ``anytime`` study: quality against time of the anytime solvers (``mrtpp/scenarios/anytime.toml``).
 
-Its cells are every (instance, solver, budget, seed) solve of :func:`mrtpp.bench.anytime.run_anytime`;
-its records are in the results store (:mod:`mrtpp.bench.records`).
+Its cells are every (instance, solver, budget, seed) solve of :func:`mrtpp.experiments.anytime.run_anytime`;
+its records are in the results store (:mod:`mrtpp.store.records`).
 """
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from mrtpp.bench.anytime import load_anytime, run_anytime, solve_records, solver_entries
-from mrtpp.bench.executors import check_workers
-from mrtpp.bench.store import ResultsStore
-from mrtpp.bench.study import ReproduceOptions, StudyUi, check_solvers
-from mrtpp.studies import study_store
+from mrtpp.experiments.anytime import load_anytime, run_anytime, solve_records, solver_entries
+from mrtpp.harness.executors import check_workers
+from mrtpp.store.results import ResultsStore
+from mrtpp.core.study import ReproduceOptions, StudyUi, check_solvers
+from mrtpp.studies.common import study_store
 
 
 class AnytimeStudy:
@@ -52,7 +52,7 @@ class AnytimeStudy:
 
     def report(self, store: ResultsStore, results_dir: Path, ui: StudyUi) -> list[Path]:
         """``anytime.csv``, ``anytime.md`` and ``anytime.png`` from the stored records."""
-        from mrtpp.best_known import reference_lengths, registry_published, registry_with
+        from mrtpp.store.best_known import reference_lengths, registry_published, registry_with
         from mrtpp.report.anytime import write_anytime
 
         info = store.studies()[self.name]

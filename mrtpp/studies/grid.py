@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mrtpp.bench.config import BenchConfig, load_config, validate_grid, with_overrides
-from mrtpp.bench.executors import TIMING_WORKERS, check_workers, make_executor
-from mrtpp.bench.study import ReproduceOptions, StudyUi, check_solvers
+from mrtpp.harness.config import BenchConfig, load_config, validate_grid, with_overrides
+from mrtpp.harness.executors import TIMING_WORKERS, check_workers, make_executor
+from mrtpp.core.study import ReproduceOptions, StudyUi, check_solvers
 
 
 def executor_for(ui: StudyUi, workers: int | None, scheduler: str | None, timing: bool = True):
-    """:func:`mrtpp.bench.executors.make_executor`, its note (more than one timed solve at a time) shown."""
+    """:func:`mrtpp.harness.executors.make_executor`, its note (more than one timed solve at a time) shown."""
     executor, cores, note = make_executor(workers, scheduler, timing)
     if note:
         ui.note(note)
@@ -29,14 +29,14 @@ def run_grid_study(config: BenchConfig, defaults: BenchConfig, results_dir: Path
 
     ``workers`` solves run at a time (``None``: one), the cost matrices are built by ``matrix_workers``
     processes (``None``: every core). Everything is validated before the store is opened, so a command
-    that ends with exit 2 writes nothing; the grid is stored under :func:`mrtpp.bench.config.grid_name`
+    that ends with exit 2 writes nothing; the grid is stored under :func:`mrtpp.harness.config.grid_name`
     (its own tables when its settings differ from the scenario file ``defaults``). Returns the exit
     code: 130 when interrupted, 1 when a solve crashed, else 0.
     """
-    from mrtpp.bench.config import config_from_dict
-    from mrtpp.bench.published import grid_published
-    from mrtpp.bench.runner import claimed_grid, run_grid, termination_as_interrupt
-    from mrtpp.best_known import offer_to_registry, registry_path
+    from mrtpp.harness.config import config_from_dict
+    from mrtpp.store.published import grid_published
+    from mrtpp.experiments.grid import claimed_grid, run_grid, termination_as_interrupt
+    from mrtpp.store.best_known import offer_to_registry, registry_path
     from mrtpp.report.summary import finish_grid
 
     validate_grid(config)
@@ -100,8 +100,8 @@ class GridStudy:
         return self.defaults.cells()
 
     def reproduce(self, options: ReproduceOptions, ui: StudyUi) -> int:
-        from mrtpp.bench.estimate import estimate_seconds
-        from mrtpp.bench.store import FAILED_STATUSES, ResultsStore
+        from mrtpp.harness.estimate import estimate_seconds
+        from mrtpp.store.results import FAILED_STATUSES, ResultsStore
 
         config, note = with_overrides(self.defaults, trials=options.trials, time_limit_s=options.time_limit_s,
                                       budget_s=options.budget_s, solvers=self.solvers(options.solvers))
@@ -140,9 +140,9 @@ class GridStudy:
     def report(self, store, results_dir: Path, ui: StudyUi) -> list[Path]:
         """Every grid of the store rebuilt with the registry's best-knowns and published values (as
         ``mrtpp report`` does for each stored grid)."""
-        from mrtpp.best_known import offer_to_registry, registry_published
+        from mrtpp.store.best_known import offer_to_registry, registry_published
         from mrtpp.report.build import build_report
-        from mrtpp.bench.config import config_from_dict
+        from mrtpp.harness.config import config_from_dict
 
         known, published = offer_to_registry(store.best_known()), registry_published()
         rows = store.rows()

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mrtpp.bench.paths import load_paths_config, paths_markdown, run_paths_experiment, stored_raw, summarise_paths
-from mrtpp.bench.store import ResultsStore
-from mrtpp.bench.study import ReproduceOptions, StudyUi
-from mrtpp.errors import InputError
-from mrtpp.studies import study_store
+from mrtpp.experiments.paths import load_paths_config, paths_markdown, run_paths_experiment, stored_raw, summarise_paths
+from mrtpp.store.results import ResultsStore
+from mrtpp.core.study import ReproduceOptions, StudyUi
+from mrtpp.core.errors import InputError
+from mrtpp.studies.common import study_store
 
 
 def map_overrides(maps) -> dict[str, str]:

@@ -1,5 +1,5 @@
 """The ``scaling`` study: how far each method goes beyond T500R50 (``mrtpp/scenarios/scaling.toml``),
-with the OVS-vs-exact comparison on Table I; its records are in the results store (:mod:`mrtpp.bench.records`)."""
+with the OVS-vs-exact comparison on Table I; its records are in the results store (:mod:`mrtpp.store.records`)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from mrtpp.bench.executors import check_workers
-from mrtpp.bench.scaling import compare_on_table1, run_scaling, scaling_config, solve_records
-from mrtpp.bench.store import ResultsStore
-from mrtpp.bench.study import ReproduceOptions, StudyUi, check_solvers
-from mrtpp.studies import study_store
+from mrtpp.harness.executors import check_workers
+from mrtpp.experiments.scaling import compare_on_table1, run_scaling, scaling_config, solve_records
+from mrtpp.store.results import ResultsStore
+from mrtpp.core.study import ReproduceOptions, StudyUi, check_solvers
+from mrtpp.studies.common import study_store
 
 
 class ScalingStudy:

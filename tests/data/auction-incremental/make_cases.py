@@ -1,9 +1,9 @@
 """Make ``cases.json`` once with the auction loop as it was before its incremental bookkeeping.
 
-For ``tests/test_auction_incremental.py``. Run from the repository root with the module of the revision
+For ``tests/methods/test_auction_bids.py``. Run from the repository root with the module of the revision
 that still visited every robot each round (commit 1c3beb9) extracted beside the package::
 
-    git show 1c3beb9:mrtpp/auction.py > /tmp/auction_before.py
+    git show 1c3beb9:mrtpp/methods/auction.py > /tmp/auction_before.py
     python tests/data/auction-incremental/make_cases.py /tmp/auction_before.py
 
 Each case is a small seeded problem (up to 8 robots and 60 tasks) whose matrices are Euclidean,
@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.tasks.lrca import reference_route_marginal_gain, route_marginal_gain
-from mrtpp.problem import Problem
+from mrtpp.baselines.tasks.lrca import reference_route_marginal_gain, route_marginal_gain
+from mrtpp.core.problem import Problem
 
 N_CASES = 160
 KINDS = ("euclidean", "random", "multiples", "shared-depots")

@@ -1,4 +1,4 @@
-"""Make ``reference.npz`` once with the original framework (PyTorch), for tests/test_neural_astar.py.
+"""Make ``reference.npz`` once with the original framework (PyTorch), for tests/baselines/paths/neural_astar/test_neural_astar.py.
 
 Run from the repository root with the ``neural`` extra installed::
 
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from baselines.paths.neural_astar_train import build_model
+from mrtpp.baselines.paths.neural_astar.train import build_model
 
 PREFIX = "planner.encoder.model."
 
