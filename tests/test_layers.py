@@ -266,3 +266,12 @@ def test_the_package_root_holds_no_module():
                                            ("mrtpp", "core"), ("mrtpp.maps", "core"), ("mrtpp.harness", "experiments")])
 def test_the_most_specific_row_wins(module, layer):
     assert LAYERS[row_of(module)] == layer
+
+
+def test_the_tests_mirror_the_package_folders():
+    """A test file sits in the folder of the package it tests (``tests/core/`` for ``mrtpp/core/``), or at
+    the top of ``tests/`` when it checks the repository as a whole (docs, examples, layers, packaging)."""
+    tests = REPO / "tests"
+    misplaced = [str(p.relative_to(REPO)) for p in sorted(tests.rglob("test_*.py"))
+                 if p.parent != tests and not (REPO / "mrtpp" / p.parent.relative_to(tests) / "__init__.py").is_file()]
+    assert misplaced == []

@@ -37,3 +37,16 @@ def test_data_is_found_inside_the_package_from_any_folder(tmp_path, monkeypatch)
         assert folder.is_dir() and folder.is_relative_to(root), folder
     assert config.load_config("bench").name == "bench"
     assert load_map("small").name and len(load_paper_fig3()) == 15
+
+
+def test_the_install_holds_one_top_level_package():
+    """``pip install .`` adds ``mrtpp`` alone to site-packages: every package setuptools finds is inside it,
+    and every folder of ``mrtpp/`` with modules is one of them."""
+    from setuptools import find_packages
+
+    found = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
+    packages = find_packages(REPO, include=found["include"], exclude=found.get("exclude", ()))
+    assert {name.split(".")[0] for name in packages} == {"mrtpp"}
+    folders = {".".join(p.parent.relative_to(REPO).parts) for p in (REPO / "mrtpp").rglob("*.py")
+               if "__pycache__" not in p.parts}
+    assert folders <= set(packages), sorted(folders - set(packages))

@@ -1,6 +1,6 @@
 """The ``mrtpp`` command line (Typer). Bad input: one line on stderr and exit code 2, never a traceback.
 
-Each command parses its options, calls the library and prints what comes back; the work is in ``bench/``,
+Each command parses its options, calls the library and prints what comes back; the work is in ``harness/``, ``experiments/``,
 ``report/``, ``perf/``, ``studies/`` and the core modules (docs/architecture.md). One module per group of
 commands: :mod:`~mrtpp.cli.maps`, :mod:`~mrtpp.cli.solve`, :mod:`~mrtpp.cli.studies`,
 :mod:`~mrtpp.cli.best_known`, :mod:`~mrtpp.cli.perf` and :mod:`mrtpp.cli.neural_astar`; :mod:`~mrtpp.cli.ui` is

@@ -88,45 +88,13 @@ def timing(
     The pairs are the first --queries of the Fig. 3 experiment's (same seed); the grid settings are
     the scenario's. Also prints the mean path length and expansions, to compare weights on those pairs.
     """
-    import statistics
-    import time
+    from mrtpp.experiments.neural_astar import time_neural_astar
 
-    import numpy as np
-
-    from mrtpp.baselines.paths.neural_astar.planner import NeuralAStarPlanner
-    from mrtpp.core import registry
-    from mrtpp.experiments.paths import draw_pairs, load_paths_config
-    from mrtpp.harness.queries import timed_queries
-    from mrtpp.maps import load_map
-    from mrtpp.baselines.paths.neural_astar.encoder import CNNEncoder
-
-    config = load_paths_config("paths", map_overrides={env: map_spec} if map_spec else None)
-    entry = next((e for e in config.maps if e.env == env), None)
-    if entry is None:
-        raise typer.BadParameter(f"no env '{env}' in mrtpp/scenarios/paths.toml")
-    pmap = load_map(entry.map)
-    exact = registry.path_planner("exact")(pmap, robot_radius_m=entry.robot_radius_m)
-    starts, goals, _ = draw_pairs(pmap, exact.model, exact, queries, config.seed, env)
-    settings = dict(entry.settings.get("neural-astar", {}), weights=weights, encoder="incremental")
-    begin = time.perf_counter()
-    planner = NeuralAStarPlanner(pmap, robot_radius_m=entry.robot_radius_m, **settings)
-    build_s = time.perf_counter() - begin
-    total, encoder, lengths, expansions = [], [], [], []
-    for query in timed_queries(planner, starts, goals):
-        total.append(query.time_ms)
-        encoder.append(query.encoder_ms)
-        lengths.append(query.path.length_m if query.path is not None else np.nan)
-        expansions.append(query.expansions if query.expansions is not None else np.nan)
-    x = CNNEncoder.inputs(planner.free2d, (0, 0), (planner.grid.ny - 1, planner.grid.nx - 1))
-    full = []
-    for _ in range(full_repeats):
-        begin = time.perf_counter()
-        planner.encoder.encode(x)
-        full.append(1000.0 * (time.perf_counter() - begin))
-    search = np.array(total) - np.array(encoder)
-    typer.echo(f"{env} ({planner.grid.nx} x {planner.grid.ny} cells): map encoded once in {build_s:.1f} s; per query "
-               f"(median of {queries}) {statistics.median(total):.2f} ms = encoder windows "
-               f"{statistics.median(encoder):.2f} ms + search and smoothing {float(np.median(search)):.2f} ms; "
+    run = time_neural_astar(env, map_spec, queries, full_repeats, weights)
+    nx, ny = run.cells
+    typer.echo(f"{env} ({nx} x {ny} cells): map encoded once in {run.build_s:.1f} s; per query "
+               f"(median of {queries}) {run.query_ms:.2f} ms = encoder windows "
+               f"{run.encoder_ms:.2f} ms + search and smoothing {run.search_ms:.2f} ms; "
                f"whole-grid encoder (median of {full_repeats}, as encoder=full per query): "
-               f"{statistics.median(full):.0f} ms; mean length {np.nanmean(lengths):.2f} m over "
-               f"{int(np.isfinite(lengths).sum())} paths, mean expansions {np.nanmean(expansions):.0f}")
+               f"{run.full_grid_ms:.0f} ms; mean length {run.mean_length_m:.2f} m over "
+               f"{run.paths} paths, mean expansions {run.mean_expansions:.0f}")

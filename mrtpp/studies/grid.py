@@ -1,7 +1,7 @@
 """The ``grid`` study: a benchmark grid (Table I, smoke, ``mrtpp bench``, a scenario file of your own).
 
 Its cells are every (instance, trial, solver) of the grid; a run is stored in ``runs.sqlite`` and the
-grid's report is rebuilt from the store (``bench/runner.py``, ``report/build.py``).
+grid's report is rebuilt from the store (``experiments/grid.py``, ``report/build.py``).
 """
 
 from __future__ import annotations

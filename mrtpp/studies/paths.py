@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mrtpp.experiments.paths import load_paths_config, paths_markdown, run_paths_experiment, stored_raw, summarise_paths
+from mrtpp.experiments.paths import load_paths_config, run_paths_experiment, stored_raw, summarise_paths
+from mrtpp.report.paths import paths_markdown
 from mrtpp.store.results import ResultsStore
 from mrtpp.core.study import ReproduceOptions, StudyUi
 from mrtpp.core.errors import InputError

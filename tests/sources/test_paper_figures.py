@@ -11,7 +11,8 @@ import pandas as pd
 from mrtpp.sources import paper_figures
 from mrtpp.harness.config import BenchConfig, Group, SolverEntry
 from mrtpp.harness.estimate import estimate_seconds
-from mrtpp.experiments.paths import SUMMARY_COLUMNS, paths_markdown
+from mrtpp.experiments.paths import SUMMARY_COLUMNS
+from mrtpp.report.paths import paths_markdown
 from mrtpp.report.vs_paper import PAPER_PLANNERS, PAPER_SOLVERS, PROPOSED, load_paper_fig3, load_paper_table1
 from repo_paths import REPO
 
