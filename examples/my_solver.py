@@ -14,22 +14,23 @@ own depot, at most ``max_tasks[i]`` tasks and ``max_distance[i]`` metres per rob
    hardest task first, so the far tasks are not left for the end). Once no robot can take any of the
    tasks left within its ``max_distance``, each goes where its route ends least long, over the limit;
    the evaluator then reports the solution infeasible (never hidden).
-2. **Improvement**, within the search budget ``budget_s``: move one task off the longest route to the
-   place in another route that lowers the longer of the two routes most, keeping every limit; stop when
-   no move lowers the longest route, or at the budget.
+2. **Improvement**, within the search budget of the stopping rule (1 s when it gives none): move one
+   task off the longest route to the place in another route that lowers the longer of the two routes
+   most, keeping every limit; stop when no move lowers the longest route, or at the budget.
 
 It is deterministic: ``seed`` is not used. Lengths are in metres, times in seconds.
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, Solution
-from mrtpp.core.solver import NO_CONVERGENCE, USABLE_FRACTION, TaskSolverBase, warm_up_problem
+from mrtpp.core.solver import TaskSolverBase, warm_up_problem
+from mrtpp.core.stopping import Deadline, StoppingRule
 
 
 @dataclass(frozen=True)
@@ -38,13 +39,9 @@ class InsertionSettings:
 
     Attributes
     ----------
-    budget_s : the improvement phase's search budget in seconds; a benchmark grid passes its own
-        (``budget_s`` of the scenario, ``--budget``), always below the failure limit. ``None``: improve
-        until no move helps (within the limit), as the anytime study runs a solver beside the budgets.
     improve : run the improvement phase (``False``: the insertion routes alone).
     """
 
-    budget_s: float | None = 1.0
     improve: bool = True
 
 
@@ -80,36 +77,35 @@ def _leg_m(problem: Problem, robot: int, a: int | None, b: int | None) -> float:
 
 
 class InsertionSolver(TaskSolverBase):
-    """Hardest-first insertion, then moves off the longest route within ``budget_s`` (module docstring)."""
+    """Hardest-first insertion, then moves off the longest route within the search budget (module docstring)."""
 
     name = "insertion"
-    anytime = True  # takes budget_s; a grid passes its search budget
+    anytime = True  # spends the search budget of its stopping rule; a grid gives its own
+    default_budget_s = 1.0  # the improvement's budget when the rule gives none
     profiles = {"default": InsertionSettings()}
 
     def warm_up(self) -> None:
         """Run once on the contract's tiny problem, so first-call costs are paid before the clock starts."""
-        self.solve(warm_up_problem(), time_limit=10.0, seed=0)
+        self.solve(warm_up_problem(), stop=StoppingRule(10.0), seed=0)
 
-    def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
-        """Routes for every robot; ``info["status"] = NO_CONVERGENCE`` when the limit ends the insertion."""
-        begin = time.perf_counter()
-        limit_at = begin + USABLE_FRACTION * time_limit
+    def solve(self, problem: Problem, *, stop: StoppingRule, seed: int) -> Solution:
+        """Routes for every robot; not converged when the failure limit ends the insertion."""
+        deadline = stop.start(self.default_budget_s)
         routes: list[list[int]] = [[] for _ in range(problem.n_robots)]
         lengths = np.zeros(problem.n_robots)
-        over_limit = self._insert_all(problem, routes, lengths, limit_at)
+        over_limit = self._insert_all(problem, routes, lengths, deadline)
         if over_limit is None:
             placed = sum(len(route) for route in routes)
-            return Solution(routes, {"status": NO_CONVERGENCE, "stopped_by": "time limit",
-                                     "placed": placed, **self.params})
-        moves, stopped_by = 0, "insertion only"
+            return Solution(routes, {"placed": placed, **self.params},
+                            Outcome(StopReason.TIME_LIMIT, converged=False))
+        moves, outcome = 0, Outcome()  # the insertion alone has no search to stop
         if self.settings.improve:
-            budget_s = self.settings.budget_s
-            budget_at = limit_at if budget_s is None else min(limit_at, begin + budget_s)
-            moves, stopped_by = self._improve(problem, routes, lengths, budget_at)
-        return Solution(routes, {"inserted_over_limit": over_limit, "moves": moves, "stopped_by": stopped_by,
-                                 **self.params})
+            moves, stopped_by = self._improve(problem, routes, lengths, deadline)
+            outcome = Outcome(stopped_by)
+        return Solution(routes, {"inserted_over_limit": over_limit, "moves": moves, "budget_s": deadline.budget_s,
+                                 **self.params}, outcome)
 
-    def _insert_all(self, problem: Problem, routes, lengths, limit_at: float) -> int | None:
+    def _insert_all(self, problem: Problem, routes, lengths, deadline: Deadline) -> int | None:
         """Insert every task (step 1); the number placed over ``max_distance``, or ``None`` at the time limit."""
         R, T = problem.n_robots, problem.n_tasks
         within = np.full((R, T), np.inf)  # shortest resulting route of robot i with task j, within its limits
@@ -121,7 +117,7 @@ class InsertionSolver(TaskSolverBase):
         free = np.ones(T, dtype=bool)
         over_limit = 0
         for _ in range(T):
-            if time.perf_counter() > limit_at:
+            if deadline.past_limit():  # the usable share of the failure limit, whatever the budget
                 return None
             options = np.where(free, within.min(axis=0), -np.inf)
             if np.isfinite(options).any():  # the hardest task some robot can still take within its limits
@@ -155,12 +151,12 @@ class InsertionSolver(TaskSolverBase):
         place[robot] = allowed.argmin(axis=0)
 
     @staticmethod
-    def _improve(problem: Problem, routes, lengths, budget_at: float) -> tuple[int, str]:
+    def _improve(problem: Problem, routes, lengths, deadline: Deadline) -> tuple[int, StopReason]:
         """Move tasks off the longest route (step 2): ``(moves made, why it stopped)``."""
         moves = 0
         while True:
-            if time.perf_counter() > budget_at:
-                return moves, "budget"
+            if deadline.expired():  # the budget, or the usable share of the limit if that comes first
+                return moves, deadline.reason
             longest = int(np.argmax(lengths))
             best = (lengths[longest], None)
             for position, task in enumerate(routes[longest]):
@@ -177,7 +173,7 @@ class InsertionSolver(TaskSolverBase):
                     if worse < best[0] - 1e-9:
                         best = (worse, (position, task, other, spot))
             if best[1] is None:
-                return moves, "converged"
+                return moves, StopReason.CONVERGED
             position, task, other, spot = best[1]
             del routes[longest][position]
             routes[other].insert(spot, task)

@@ -19,7 +19,7 @@ class SleepySolver:
 
     name = "sleepy"
 
-    def solve(self, problem, *, time_limit, seed):
+    def solve(self, problem, *, stop, seed):
         time.sleep(0.4)
         return _round_robin(problem)
 
@@ -29,7 +29,7 @@ class SlowSolver:
 
     name = "slow"
 
-    def solve(self, problem, *, time_limit, seed):
+    def solve(self, problem, *, stop, seed):
         while True:
             time.sleep(1.0)
 
@@ -39,7 +39,7 @@ class SegfaultSolver:
 
     name = "segfault"
 
-    def solve(self, problem, *, time_limit, seed):
+    def solve(self, problem, *, stop, seed):
         os.kill(os.getpid(), signal.SIGSEGV)
 
 
@@ -48,7 +48,7 @@ class RaisingSolver:
 
     name = "raising"
 
-    def solve(self, problem, *, time_limit, seed):
+    def solve(self, problem, *, stop, seed):
         raise RuntimeError("deliberate failure")
 
 
@@ -57,7 +57,7 @@ class ForgetfulSolver:
 
     name = "forgetful"
 
-    def solve(self, problem, *, time_limit, seed):
+    def solve(self, problem, *, stop, seed):
         routes = _round_robin(problem).routes
         routes[0] = routes[0][1:]
         return Solution(routes)
@@ -76,7 +76,7 @@ class ColdCacheSolver:
             time.sleep(2.0)
             open(self.cache_file, "w").close()
 
-    def solve(self, problem, *, time_limit, seed):
+    def solve(self, problem, *, stop, seed):
         return _round_robin(problem)
 
 
@@ -88,7 +88,7 @@ class RestlessSolver:
     def __init__(self) -> None:
         self.calls = 0
 
-    def solve(self, problem, *, time_limit, seed):
+    def solve(self, problem, *, stop, seed):
         self.calls += 1
         routes = _round_robin(problem).routes
         return Solution(routes[self.calls % len(routes):] + routes[:self.calls % len(routes)])
@@ -99,7 +99,7 @@ class NappingSolver:
 
     name = "napping"
 
-    def solve(self, problem, *, time_limit, seed):
+    def solve(self, problem, *, stop, seed):
         with open(os.environ["MRTPP_TEST_PID_FILE"], "w") as out:
             out.write(str(os.getpid()))
         time.sleep(600.0)
@@ -111,21 +111,19 @@ class PlainSolver:
 
     name = "plain"
 
-    def solve(self, problem, *, time_limit, seed):
+    def solve(self, problem, *, stop, seed):
         return _round_robin(problem)
 
 
 class BudgetedSolver:
-    """A plug-in anytime search without the base class: it declares ``anytime`` itself and takes ``budget_s``."""
+    """A plug-in anytime search without the base class: it declares ``anytime`` itself and records the
+    search budget its stopping rule gives."""
 
     name = "budgeted"
     anytime = True
 
-    def __init__(self, budget_s=None) -> None:
-        self.budget_s = budget_s
-
-    def solve(self, problem, *, time_limit, seed):
-        return Solution(_round_robin(problem).routes, {"budget_s": self.budget_s})
+    def solve(self, problem, *, stop, seed):
+        return Solution(_round_robin(problem).routes, {"budget_s": stop.start().budget_s})
 
 
 class PlainPlanner:

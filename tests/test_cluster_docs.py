@@ -58,8 +58,8 @@ def plain_workers(monkeypatch):
 
 def test_a_worker_without_mrtpp_solvers_crashes_the_plugins_runs(plain_workers, tmp_path, monkeypatch):
     monkeypatch.setitem(registry.TASK_SOLVERS, "mine", "my_solver:InsertionSolver")  # the coordinator's only
-    config = BenchConfig(name="plugin", groups=(Group("", ("T6R2",)),), solvers=(SolverEntry("mine", "mine"),),
-                         trials=1, time_limit_s=30.0, grace_s=1.0, budget_s=1.0)
+    config = BenchConfig(name="plugin", groups=(Group.of("", instances=["T6R2"]),),
+                         solvers=(SolverEntry("mine", "mine"),), trials=1, time_limit_s=30.0, grace_s=1.0, budget_s=1.0)
     executor = DaskExecutor(plain_workers.scheduler_address)
     try:
         run_grid(config, tmp_path, executor, workers=1)
@@ -86,6 +86,7 @@ def test_a_worker_solve_carries_the_workers_machine_into_its_row():
     from mrtpp.harness.executors import solve_on_worker
     from mrtpp.core.provenance import machine
     from mrtpp.core.solver import warm_up_problem
+    from mrtpp.core.stopping import StoppingRule
 
-    outcome = solve_on_worker(warm_up_problem(), "auction", {}, 30.0, 0, 5.0)
+    outcome = solve_on_worker(warm_up_problem(), "auction", {}, StoppingRule(30.0), 0, 5.0)
     assert outcome.status == "returned" and outcome.machine == machine()

@@ -79,7 +79,7 @@ def test_every_example_file_reads_with_its_reader(problem, stored):
     assert {entry.instance for entry in known.values()} == {"example:exact:T8R3-t0", "example:exact:T8R3-t1"}
     config = load_config(EXAMPLES / "grid.toml")
     assert [group.name for group in config.groups] == ["draws", "files"]
-    assert config.groups[1].problems == (str(EXAMPLES / "problem.json"),)
+    assert config.groups[1].sources[0].paths == (str(EXAMPLES / "problem.json"),)
     rows, grids, best, _ = stored
     assert list(grids) == ["example"] and len(rows) == 9 and best.keys() == known.keys()
 

@@ -4,6 +4,7 @@
 
 import csv
 import json
+import math
 import os
 import sqlite3
 import subprocess
@@ -14,8 +15,10 @@ import pytest
 
 from mrtpp.maps import load_map
 from mrtpp.planning.base import declared as planner_declared
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, evaluate, load_problem
-from mrtpp.core.solver import NO_CONVERGENCE, declared
+from mrtpp.core.solver import declared
+from mrtpp.core.stopping import StoppingRule
 from repo_paths import REPO
 
 EXAMPLES = REPO / "examples"
@@ -56,7 +59,7 @@ def test_my_solver_runs_in_mrtpp_bench(tmp_path):
                 db.execute("SELECT solver, status, routes, info FROM runs")}
     status, routes, info = rows["mine"]
     assert status == "ok" and sorted(task for route in routes for task in route) == list(range(10))
-    assert info["stopped_by"] == "converged" and info["budget_s"] == 10.0  # the grid's budget, passed as a setting
+    assert info["stopped_by"] == "converged" and info["budget_s"] == 10.0  # the grid's budget, through the rule
     assert rows["auction"][0] == "ok"
     table = {row["solver"]: row for row in csv.DictReader((tmp_path / "results" / "bench-T10R2.csv").open())}
     assert table["mine"]["trials"] == "1" and table["mine"]["infeasible"] == "0"
@@ -75,8 +78,8 @@ def test_my_solver_declares_what_the_harness_reads(examples_path):
     from my_solver import InsertionSolver
 
     assert declared(InsertionSolver, "anytime") is True and declared(InsertionSolver, "compat_modes") == ()
-    solver = InsertionSolver(budget_s=2.0)
-    assert solver.params == {"budget_s": 2.0, "improve": True}
+    solver = InsertionSolver(improve=False)
+    assert solver.params == {"improve": False} and InsertionSolver.default_budget_s == 1.0
     declared(solver, "warm_up")()
     with pytest.raises(Exception, match="unknown setting 'iterations'"):
         InsertionSolver(iterations=3)
@@ -91,7 +94,7 @@ def test_my_solver_keeps_every_limit_or_reports_the_overrun(examples_path):
         capacity = -(-tasks // robots) + seed % 2
         limit = 2300.0 if seed % 3 else np.inf
         problem = random_problem(seed, robots, tasks, capacity, limit)
-        solution = InsertionSolver().solve(problem, time_limit=30.0, seed=0)
+        solution = InsertionSolver().solve(problem, stop=StoppingRule(30.0), seed=0)
         evaluation = evaluate(problem, solution)
         assert evaluation.complete, seed
         assert all(len(route) <= capacity for route in solution.routes), seed
@@ -106,22 +109,24 @@ def test_my_solver_improves_the_insertion_and_stops_at_its_budget(examples_path)
     from my_solver import InsertionSolver
 
     problem = load_problem(REPO / "tests" / "data" / "auction" / "T200R20-s1-exact.json")
-    inserted = InsertionSolver(improve=False).solve(problem, time_limit=60.0, seed=0)
-    improved = InsertionSolver().solve(problem, time_limit=60.0, seed=0)
-    assert improved.info["stopped_by"] == "converged" and improved.info["moves"] > 0
+    inserted = InsertionSolver(improve=False).solve(problem, stop=StoppingRule(60.0), seed=0)
+    improved = InsertionSolver().solve(problem, stop=StoppingRule(60.0), seed=0)
+    assert improved.outcome == Outcome(StopReason.CONVERGED) and improved.info["moves"] > 0
     assert evaluate(problem, improved).max_distance_m < evaluate(problem, inserted).max_distance_m
-    cut = InsertionSolver(budget_s=1e-9).solve(problem, time_limit=60.0, seed=0)
-    assert (cut.info["stopped_by"], cut.info["moves"]) == ("budget", 0) and cut.routes == inserted.routes
-    unbounded = InsertionSolver(budget_s=None).solve(problem, time_limit=60.0, seed=0)
-    assert unbounded.routes == improved.routes and inserted.info["stopped_by"] == "insertion only"
+    cut = InsertionSolver().solve(problem, stop=StoppingRule(60.0, 1e-9), seed=0)
+    assert (cut.outcome.stopped_by, cut.info["moves"]) == (StopReason.BUDGET, 0) and cut.routes == inserted.routes
+    unbounded = InsertionSolver().solve(problem, stop=StoppingRule(60.0, math.inf), seed=0)
+    assert unbounded.routes == improved.routes and inserted.outcome == Outcome()  # no search to stop
 
 
-def test_my_solver_says_no_convergence_when_the_limit_ends_the_insertion(examples_path):
+def test_my_solver_says_it_did_not_converge_when_the_limit_ends_the_insertion(examples_path):
     from my_solver import InsertionSolver
 
     problem = load_problem(EXAMPLES / "problem.json")
-    solution = InsertionSolver().solve(problem, time_limit=0.0, seed=0)
-    assert solution.info["status"] == NO_CONVERGENCE and solution.info["placed"] < problem.n_tasks
+    ticking = iter(range(0, 10**6, 100))  # a clock 100 s further on at every reading: past the limit at once
+    solution = InsertionSolver().solve(problem, stop=StoppingRule(60.0, clock=lambda: next(ticking)), seed=0)
+    assert solution.outcome == Outcome(StopReason.TIME_LIMIT, converged=False)
+    assert solution.info["placed"] < problem.n_tasks
 
 
 def test_my_planner_runs_in_mrtpp_paths(tmp_path):

@@ -18,7 +18,7 @@ def best_known_improve(
     budget_s: float = typer.Option(60.0, "--budget", help="Search budget of every solve (s)."),
     solver_seeds: int = typer.Option(1, "--solver-seeds", help="Solver seeds 0..N-1 per draw and solver."),
     solvers: Optional[str] = typer.Option(None, "--solvers", metavar="NAMES",
-                                          show_default="lkh3-minmax, auction-ls, ortools-minmax",
+                                          show_default="the solvers declaring the 'improver' role",
                                           help="Anytime solvers, comma-separated."),
     map_spec: Optional[str] = typer.Option(None, "--map", metavar="NAME|FILE", show_default="mrtpp bench's",
                                            help="Built-in map name or map file."),

@@ -8,12 +8,14 @@ for a flag too; :class:`typer.core.TyperArgument` answers ``<type>`` even beside
 usage shows a required argument as ``{SPEC}``. Typer builds those parameter objects itself
 (``typer.main._get_param``, with no hook for another class), so the command and group classes here
 turn each one into :class:`PlainOption` or :class:`PlainArgument`, subclasses that change only what
-help shows. :class:`PlainTyper` makes every group and command of mrtpp one of those classes.
+help shows. :class:`PlainTyper` makes every group and command of mrtpp one of those classes. A default
+told in words may be a :class:`DeferredDefault`, worked out when the command is built (the command line
+runs, or its help is shown), not when its module is imported.
 """
 
 from __future__ import annotations
 
-from typing import Any, get_args, get_origin
+from typing import Any, Callable, get_args, get_origin
 
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
@@ -63,6 +65,14 @@ class PlainArgument(TyperArgument):
         return name if self.required else f"[{name}]"
 
 
+class DeferredDefault:
+    """An option's ``show_default`` whose words come from ``text()`` when its command is built
+    (:class:`PlainParams`): a default read from a file, which importing the command's module must not read."""
+
+    def __init__(self, text: Callable[[], str]) -> None:
+        self.text = text
+
+
 PLAIN_CLASSES = {TyperOption: PlainOption, TyperArgument: PlainArgument}
 
 
@@ -84,13 +94,15 @@ def reflowed(text: str) -> str:
 
 
 class PlainParams:
-    """What a plain command and group share: their parameters and their help option made plain, their help
-    text reflowed."""
+    """What a plain command and group share: their parameters and their help option made plain (each
+    :class:`DeferredDefault` replaced by its words), their help text reflowed."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         for param in self.params:
             plain(param)
+            if isinstance(getattr(param, "show_default", None), DeferredDefault):
+                param.show_default = param.show_default.text()
         if self.help:
             self.help = reflowed(self.help)
 

@@ -89,8 +89,9 @@ def paths(
 
 @app.command()
 def plan(
-    problem_file: Path = typer.Option(..., "--problem", help="mrtpp-problem/1 file with cost matrices (mrtpp matrix "
-                                      "--out FILE.json, mrtpp convert)."),
+    problem_file: Path = typer.Option(..., "--problem", help="Problem file of any format mrtpp reads as it "
+                                      "stands: mrtpp-problem/1 (mrtpp matrix --out FILE.json, mrtpp convert), a "
+                                      "min-max mTSP file, or a registered format of your own."),
     solver: str = typer.Option("auction", "--solver", metavar="NAME", help="Task solver name."),
     compat: Optional[str] = typer.Option(None, "--compat", show_default="default",
                                          help="'reference' = the released code's behaviour."),
@@ -123,7 +124,8 @@ def plan(
 
 @app.command()
 def convert(
-    instance_file: Path = typer.Argument(..., metavar="FILE", help="A TSPLIB (.tsp, .atsp) or min-max mTSP file."),
+    instance_file: Path = typer.Argument(..., metavar="FILE", help="An instance file of any format mrtpp reads: "
+                                         "TSPLIB (.tsp, .atsp), min-max mTSP, or a registered format of your own."),
     out_file: Path = typer.Option(..., "--out", help="mrtpp-problem/1 file to write."),
     robots: Optional[int] = typer.Option(None, "--robots", show_default="an mTSP file's own",
                                          help="Robots (a TSPLIB file names none: give --robots or --depots)."),

@@ -4,43 +4,57 @@ store), ``mrtpp store upgrade``."""
 from __future__ import annotations
 
 import sys
+from functools import lru_cache
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import typer
 
 from mrtpp.core.study import read_scenario
 from mrtpp.cli.app import app, store_app
+from mrtpp.cli.plain import DeferredDefault
 from mrtpp.cli.ui import BK_DEFAULT, BK_HELP, CliUi, console, csv_list, exit_with, out
 
 
-BENCH = read_scenario("bench")[1]
-"""mrtpp/scenarios/bench.toml, whose settings mrtpp bench --help shows as its defaults."""
+@lru_cache(maxsize=1)
+def bench_scenario() -> dict:
+    """mrtpp/scenarios/bench.toml, whose settings mrtpp bench --help shows as its defaults (read once, when
+    the command is built)."""
+    return read_scenario("bench")[1]
+
+
+def bench_default(text: Callable[[dict], str]) -> DeferredDefault:
+    """The default ``text`` tells of bench.toml's settings, worked out when the command is built."""
+    return DeferredDefault(lambda: text(bench_scenario()))
 
 
 @app.command()
 def bench(
     spec: str = typer.Argument(..., metavar="SPEC", help="Instance spec such as T200R50."),
-    trials: Optional[int] = typer.Option(None, "--trials", show_default=str(BENCH["trials"]),
+    trials: Optional[int] = typer.Option(None, "--trials", show_default=bench_default(lambda b: str(b["trials"])),
                                          help="Trials (instance draws)."),
-    solvers: Optional[str] = typer.Option(None, "--solvers", metavar="NAMES",
-                                          show_default=", ".join(s["name"] for s in BENCH["solvers"]),
-                                          help="Comma-separated solver names, or 'all'."),
-    map_spec: Optional[str] = typer.Option(None, "--map", metavar="NAME|FILE", show_default=BENCH["map"],
+    solvers: Optional[str] = typer.Option(
+        None, "--solvers", metavar="NAMES", show_default=bench_default(
+            lambda b: ", ".join(s["name"] for s in b["solvers"])), help="Comma-separated solver names, or 'all'."),
+    map_spec: Optional[str] = typer.Option(None, "--map", metavar="NAME|FILE",
+                                           show_default=bench_default(lambda b: b["map"]),
                                            help="Built-in map name or map file."),
-    planner: Optional[str] = typer.Option(None, "--planner", show_default=BENCH["planner"],
+    planner: Optional[str] = typer.Option(None, "--planner", show_default=bench_default(lambda b: b["planner"]),
                                           help="Planner for the cost matrices."),
-    time_limit_s: Optional[float] = typer.Option(None, "--time-limit", show_default=f"{BENCH['time_limit_s']:g}",
+    time_limit_s: Optional[float] = typer.Option(None, "--time-limit",
+                                                 show_default=bench_default(lambda b: f"{b['time_limit_s']:g}"),
                                                  help="Failure limit per solve (s)."),
-    budget_s: Optional[float] = typer.Option(None, "--budget", show_default=f"{BENCH['budget_s']:g}, fitted under "
-                                             "a shorter --time-limit",
-                                             help="Search budget of the anytime solvers (s)."),
-    max_tasks: Optional[int] = typer.Option(None, "--max-tasks", show_default=str(BENCH["max_tasks"]),
+    budget_s: Optional[float] = typer.Option(
+        None, "--budget", show_default=bench_default(lambda b: f"{b['budget_s']:g}, fitted under a shorter "
+                                                     "--time-limit"), help="Search budget of the anytime solvers (s)."),
+    max_tasks: Optional[int] = typer.Option(None, "--max-tasks",
+                                            show_default=bench_default(lambda b: str(b["max_tasks"])),
                                             help="Tasks per robot (L_max)."),
     max_distance_m: Optional[float] = typer.Option(None, "--max-distance",
-                                                   show_default=f"{BENCH['max_distance_m']:g}",
+                                                   show_default=bench_default(lambda b: f"{b['max_distance_m']:g}"),
                                                    help="Route length per robot (D_max, m)."),
-    robot_radius_m: Optional[float] = typer.Option(None, "--robot-radius", show_default=f"{BENCH['robot_radius_m']:g}",
+    robot_radius_m: Optional[float] = typer.Option(None, "--robot-radius",
+                                                   show_default=bench_default(lambda b: f"{b['robot_radius_m']:g}"),
                                                    help="Robot radius of the draws and the paths (m)."),
     workers: Optional[int] = typer.Option(None, "--workers", show_default="1", help="Solves at a time (1: honest "
                                           "timings; more share the cores and inflate the stored times)."),

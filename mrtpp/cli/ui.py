@@ -4,21 +4,40 @@ the :class:`mrtpp.core.study.StudyUi` of the command line, and the help text and
 from __future__ import annotations
 
 import sys
+from functools import cached_property
+from typing import Callable
 
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-console = Console(stderr=True, soft_wrap=True)
+
+class LazyConsole:
+    """A :class:`rich.console.Console` made by ``make()`` on its first use, which it then stands for: making
+    one reads the terminal's settings (``COLUMNS``, ``NO_COLOR``, ...), which importing a command must not."""
+
+    def __init__(self, make: Callable[[], Console]) -> None:
+        self._make = make
+
+    @cached_property
+    def target(self) -> Console:
+        """The console itself, made on first use."""
+        return self._make()
+
+    def __getattr__(self, name: str):
+        return getattr(self.target, name)
+
+
+console = LazyConsole(lambda: Console(stderr=True, soft_wrap=True))
 BK_HELP = ("The best-known registry every results folder shares: read for the gaps, offered this store's "
            "best-knowns.")
 BK_DEFAULT = "$MRTPP_BEST_KNOWN, else results/best-known.json under the current folder"
-out = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160)
+out = LazyConsole(lambda: Console(soft_wrap=True, width=None if sys.stdout.isatty() else 160))
 
 
 def progress_bars() -> Progress:
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TimeRemainingColumn(), console=console, transient=False)
+                    TimeRemainingColumn(), console=console.target, transient=False)
 
 
 def csv_list(text: str) -> list[str]:
@@ -40,10 +59,16 @@ def print_table(title: str, columns, rows, no_wrap: bool = False) -> None:
 class CliUi:
     """The :class:`mrtpp.core.study.StudyUi` of the command line: notes on stderr, lines and tables on stdout."""
 
-    note = staticmethod(console.print)
-    say = staticmethod(out.print)
     table = staticmethod(print_table)
     progress = staticmethod(progress_bars)
+
+    @staticmethod
+    def note(*objects, **options) -> None:
+        console.print(*objects, **options)
+
+    @staticmethod
+    def say(*objects, **options) -> None:
+        out.print(*objects, **options)
 
 
 def exit_with(code: int) -> None:

@@ -19,6 +19,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from mrtpp.core.errors import InputError, shown
+from mrtpp.core.outcome import Outcome
 
 PROBLEM_FORMAT = "mrtpp-problem/1"
 SOLUTION_FORMAT = "mrtpp-solution/1"
@@ -138,12 +139,19 @@ class Problem:
 class Solution:
     """Routes only: ``routes[i]`` is robot ``i``'s task ids in visiting order.
 
-    ``info`` carries solver metadata (iterations, settings), never distances: those come from
-    :func:`evaluate`.
+    ``outcome`` says how the solve ended (:class:`~mrtpp.core.outcome.Outcome`: why its search stopped,
+    whether it converged, a budget note); ``info`` carries the solver's own figures (iterations,
+    settings), never distances: those come from :func:`evaluate`.
     """
 
     routes: list[list[int]]
     info: dict = field(default_factory=dict)
+    outcome: Outcome = Outcome()
+
+    def recorded_info(self) -> dict:
+        """``info`` with the outcome's fields (:meth:`~mrtpp.core.outcome.Outcome.as_info`), as the results
+        store and the solution document keep it."""
+        return {**self.info, **self.outcome.as_info()}
 
 
 @dataclass(frozen=True)
@@ -440,7 +448,7 @@ def solution_document(problem: Problem, solution: Solution, *, solver: str, solv
         "max_distance": _json_number(evaluation.max_distance_m),
         "total_distance": _json_number(evaluation.total_distance_m),
         "feasible": evaluation.feasible, "violations": evaluation.violations,
-        "solve_time_s": float(solve_time_s), "info": dict(solution.info),
+        "solve_time_s": float(solve_time_s), "info": solution.recorded_info(),
     }
 
 

@@ -2,9 +2,9 @@
 
 A scenario file (``mrtpp/scenarios/*.toml`` or a file of your own) names its ``kind``: ``grid`` (the
 default when the key is absent: Table I, smoke, a file of your own), ``scaling``, ``anytime`` or
-``paths``. :data:`STUDY_KINDS` maps each kind to the class that runs it, by string (``module:Class``)
-and imported only when used, as :mod:`mrtpp.core.registry` does for methods; a new kind is one module and
-one line here (or ``MRTPP_STUDIES="kind=module:Class"``).
+``paths``. :data:`mrtpp.core.registry.STUDY_KINDS` maps each kind to the class that runs it, by string
+(``module:Class``) and imported only when used; a new kind is one module and one line there (or, without
+editing the package, ``MRTPP_STUDIES="kind=module:Class"`` or an entry point of group ``mrtpp.studies``).
 
 A study class satisfies :class:`Study`: it is built from the scenario's path and parsed TOML, it lists
 its cells (:meth:`Study.cells`, the one enumeration of what the study runs, each a typed key) and it
@@ -13,30 +13,21 @@ to the user only through a :class:`StudyUi`, and returns the exit code. It decla
 takes (:attr:`Study.options`); :func:`reproduce_study` refuses any other that was given, naming it.
 Every study stores its records in the results folder's ``runs.sqlite`` (grids their runs, the others
 :mod:`mrtpp.store.records`), and :meth:`Study.report` rebuilds its tables from that store alone
-(``mrtpp report``).
+(``mrtpp report``). A study that keeps records declares their keys (:attr:`Study.record_keys`).
 """
 
 from __future__ import annotations
 
-import importlib
-import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, ContextManager, Iterable, Protocol
+from typing import Any, Callable, ContextManager, Iterable, Mapping, Protocol
 
+from mrtpp.core import registry
 from mrtpp.core.data import SCENARIO_DIR
 from mrtpp.core.errors import InputError, shown
 
-STUDY_KINDS: dict[str, str] = {
-    "grid": "mrtpp.studies.grid:GridStudy",
-    "scaling": "mrtpp.studies.scaling:ScalingStudy",
-    "anytime": "mrtpp.studies.anytime:AnytimeStudy",
-    "paths": "mrtpp.studies.paths:PathsStudy",
-}
-"""Each study kind and the class that runs it (``module:Class``), resolved lazily."""
 DEFAULT_KIND = "grid"
-PLUGIN_ENV = "MRTPP_STUDIES"
 
 
 OPTION_FLAGS: dict[str, str] = {
@@ -103,6 +94,10 @@ class Study(Protocol):
     kind: str
     options: frozenset[str]
     """The :class:`ReproduceOptions` fields it reads (keys of :data:`OPTION_FLAGS`); giving another is an error."""
+    record_keys: Mapping[str, tuple[str, ...]]
+    """For each ``kind`` of record it stores (:mod:`mrtpp.store.records`), the fields that identify one; a
+    record of the same key replaces the stored one. A study that stores no records (a grid, whose runs have
+    their own key) may leave it out."""
     path: Path
 
     def __init__(self, path: Path, data: dict) -> None: ...
@@ -138,23 +133,18 @@ def read_scenario(path: str | Path) -> tuple[Path, dict]:
         raise InputError(f"{path}: cannot read scenario ({err})") from None
 
 
-def study_kinds() -> dict[str, str]:
-    """:data:`STUDY_KINDS` plus the plug-ins of ``$MRTPP_STUDIES`` (``kind=module:Class,...``)."""
-    kinds = dict(STUDY_KINDS)
-    for item in os.environ.get(PLUGIN_ENV, "").split(","):
-        kind, sep, target = item.strip().partition("=")
-        if sep and kind and target:
-            kinds[kind.strip()] = target.strip()
-    return kinds
-
-
 def scenario_kind(path: Path, data: dict) -> str:
     """The ``kind`` a scenario declares (``grid`` when it declares none); an unknown kind is an InputError."""
     kind = data.get("kind", DEFAULT_KIND)
-    kinds = study_kinds()
+    kinds = registry.studies.names()
     if not isinstance(kind, str) or kind not in kinds:
         raise InputError(f"{path}: unknown study kind {shown(kind)} (known: {', '.join(sorted(kinds))})")
     return kind
+
+
+def record_keys(study: Study) -> Mapping[str, tuple[str, ...]]:
+    """The record keys ``study`` declares (:attr:`Study.record_keys`); none when it leaves them out."""
+    return getattr(study, "record_keys", {})
 
 
 def check_kind(path: Path, data: dict, *expected: str) -> None:
@@ -166,8 +156,7 @@ def check_kind(path: Path, data: dict, *expected: str) -> None:
 
 def study_class(kind: str) -> Callable[[Path, dict], Study]:
     """The class that runs studies of ``kind`` (imported now)."""
-    module, _, name = study_kinds()[kind].partition(":")
-    return getattr(importlib.import_module(module), name)
+    return registry.studies.load(kind)
 
 
 def load_study(what: str | Path) -> Study:

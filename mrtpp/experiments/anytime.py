@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Callable
 
 from mrtpp.core import registry
-from mrtpp.harness.config import BenchConfig, SolverEntry, load_config, problem_name, read_scenario
+from mrtpp.harness.config import BenchConfig, RunKey, SolverEntry, load_config, read_scenario
 from mrtpp.harness.executors import LocalExecutor
 from mrtpp.harness.isolation import SolveOutcome
 from mrtpp.experiments.grid import Job, make_row, pending_jobs
@@ -34,6 +34,10 @@ from mrtpp.core.errors import InputError
 from mrtpp.core.solver import declared
 
 Note = Callable[[str], None]
+
+RECORD_KEYS = {"provenance": ("study",),
+               "solve": ("study", "instance", "solver", "matrices", "budget_s", "seed", "config_hash")}
+"""The fields that identify each kind of record the study stores (:attr:`mrtpp.core.study.Study.record_keys`)."""
 
 
 @dataclass(frozen=True)
@@ -50,16 +54,10 @@ class Source:
     grid: BenchConfig
     instances: tuple[str, ...]
 
-    def restricted(self) -> BenchConfig:
-        """The grid with only these instances, one trial each."""
+    def skipped(self, grid: BenchConfig) -> set[RunKey]:
+        """The keys of the cells of ``grid`` (this source's grid, one trial) that are not of these instances."""
         wanted = set(self.instances)
-        groups = []
-        for group in self.grid.groups:
-            specs = tuple(spec for spec in group.instances if group.instance_name(spec) in wanted)
-            files = tuple(path for path in group.problems if problem_name(path) in wanted)
-            if specs or files:
-                groups.append(replace(group, instances=specs, problems=files))
-        return replace(self.grid, groups=tuple(groups), trials=1)
+        return {cell.key for cell in grid.cells() if cell.instance not in wanted}
 
 
 @dataclass(frozen=True)
@@ -145,7 +143,7 @@ def load_anytime(path: str | Path) -> AnytimeConfig:
     for name in anytime:
         if not declared(registry.task_solver(name), "anytime"):
             raise InputError(f"{path}: solver '{name}' in 'anytime' is not an anytime search")
-    beside = tuple(str(name) for name in data.get("beside", []) if str(name) in registry.TASK_SOLVERS)
+    beside = tuple(str(name) for name in data.get("beside", []) if str(name) in registry.solvers)
     return AnytimeConfig(sources, budgets, tuple(int(s) for s in data["seeds"]), anytime, beside)
 
 
@@ -153,7 +151,8 @@ def solver_entries(config: AnytimeConfig) -> list[tuple[SolverEntry, float | Non
     """Every solver column: its entry (the budget in its settings), the budget and the seeds it runs."""
     columns = [(SolverEntry(name, name, {"budget_s": budget}), budget, config.seeds)
                for budget in config.budgets_s for name in config.anytime]
-    # a solver beside them runs as it is: one that could take a budget (auction-ls) is given none
+    # a solver beside them runs as it is: one that could take a budget (auction-ls) is given none of the
+    # study's, so its own default stops it
     return columns + [(SolverEntry(name, name, {"budget_s": None} if _takes_budget(name) else {}), None, (0,))
                       for name in config.beside]
 
@@ -178,8 +177,9 @@ def run_anytime(config: AnytimeConfig, records: StudyRecords, *, workers: int, c
                      "load_start": os.getloadavg()})
     columns = sorted(solver_entries(config), key=lambda column: column[1] or 0.0)
     for source in config.sources:
-        grid = replace(source.restricted(), solvers=tuple(entry for entry, _, _ in columns))
-        problems = {job.instance: job for job in pending_jobs(grid, set(), cache_dir=cache_dir, workers=workers)}
+        grid = replace(source.grid, trials=1, solvers=tuple(entry for entry, _, _ in columns))
+        problems = {job.instance: job for job in pending_jobs(grid, source.skipped(grid), cache_dir=cache_dir,
+                                                               workers=workers)}
         jobs: list[Job] = []
         for entry, budget, seeds in columns:
             for name in source.instances:
@@ -202,7 +202,7 @@ def _recorder(grid: BenchConfig, records: StudyRecords, note: Note):
                   "status": row["status"], "solve_time_s": row["solve_time_s"],
                   "max_distance_m": row["max_distance_m"], "lower_bound_m": row["lower_bound_m"],
                   "violations": row["violations"], "error": row["error"],
-                  "stopped_by": (outcome.info or {}).get("stopped_by"), "load": os.getloadavg(),
+                  "stopped_by": outcome.ended.as_info().get("stopped_by"), "load": os.getloadavg(),
                   "finished_at": row["finished_at"]}
         records.add(record)
         note(f"{job.instance} {job.entry.label} budget {budget} seed {job.solver_seed}: {row['status']}, "

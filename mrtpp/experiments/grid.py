@@ -1,8 +1,9 @@
 """The benchmark runner: instances -> shared cost matrices -> every solver, isolated -> stored rows.
 
-For each instance spec and trial the instance is drawn from a seed derived from (map, spec, trial), its
-cost matrices are built once with the grid's planner (and cached), and the same :class:`Problem` goes to
-every solver. Each solve runs in its own child process under a hard limit (:mod:`mrtpp.harness.isolation`).
+For each instance and trial the group's instance source makes the problem once (a draw from a seed
+derived from map, spec and trial, its cost matrices built with the grid's planner and cached; or a file
+read as it stands), and the same :class:`Problem` goes to every solver. Each solve runs in its own child
+process under a hard limit (:mod:`mrtpp.harness.isolation`).
 The paper's scoring of failures (Section V-B): a run past the limit, or one that crashed, counts as the
 limit and the penalty distance (30 km). A solution that does not validate is stored as ``infeasible``
 with its real distances. Rows are written by this (coordinating) process only, each as its run ends.
@@ -20,18 +21,17 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
 
-from mrtpp.harness.config import BenchConfig, GridCell, RunKey, SolverEntry, config_to_dict, grid_name, read_problem
+from mrtpp.harness.config import BenchConfig, GridCell, RunKey, SolverEntry, config_to_dict, grid_name
 from mrtpp.harness.isolation import SolveOutcome
 from mrtpp.store.results import CoordinatorLock, ResultsStore, RunRow
 from mrtpp.store.best_known import BestKnown, problem_digest
+from mrtpp.store.pictures import store_route_pictures
 from mrtpp.core.bounds import lower_bound_m
 from mrtpp.sources.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.core.problem import Problem, Solution, evaluate
 from mrtpp.core.provenance import machine, versions
-from mrtpp.sources.families import PAPER_FAMILY, draw_family, family_seed
-from mrtpp.sources.scenario import derive_seed, draw_instance
-from mrtpp.core.solver import NO_CONVERGENCE, over_budget
+from mrtpp.core.solver import over_budget
 
 @dataclass(frozen=True, kw_only=True)
 class Job:
@@ -39,8 +39,8 @@ class Job:
 
     Attributes
     ----------
-    group, instance, trial : where the job sits in its grid (``instance`` the spec or problem-file name).
-    seed : the seed the instance was drawn with (0 for a problem file).
+    group, instance, trial : where the job sits in its grid (``instance`` the name its source gives it).
+    seed : the seed the instance was drawn with (0 for a problem that is not drawn).
     solver_seed : the seed the solver is given (the trial, unless a study varies it on one draw).
     entry, settings, config_hash : the solver, its settings and the run key's settings digest.
     problem, matrix_time_s, lower_bound_m, problem_hash : the problem and what was measured of it.
@@ -82,63 +82,37 @@ def pending_jobs(
 ) -> list[Job]:
     """Every job of the grid that is not stored yet, with its problem built (matrices cached), once each.
 
+    Each cell's instance source makes the problem (:meth:`~mrtpp.sources.base.Source.problem`);
     ``on_matrix(instance, trial, done_pairs, total_pairs)`` reports matrix-building progress; with a Dask
     ``scheduler`` address the matrices are built on its workers.
     """
     pmap = load_map(config.map)
     settings = {entry.label: config.solver_settings(entry) for entry in config.solvers}
-    read_options = {path: group.read for group in config.groups for path in group.problems}
     draws: dict[tuple[str, str, int], list[GridCell]] = {}
     for cell in config.cells():
         draws.setdefault((cell.group, cell.instance, cell.trial), []).append(cell)
     jobs = []
     done = set(done)  # grows as jobs are queued: an instance listed in two groups is solved once
-    for (group, spec, trial), cells in draws.items():
+    for (group, instance, trial), cells in draws.items():
         missing = list({cell.key: cell for cell in cells if cell.key not in done}.values())
         if not missing:
             continue
         done.update(cell.key for cell in missing)
-        if missing[0].problem is not None:
-            jobs += problem_jobs(group, missing, settings, read_options[missing[0].problem])
-            continue
-        cell = missing[0]
-        if cell.family == PAPER_FAMILY:
-            seed = derive_seed(pmap.name, cell.spec, trial)
-            instance = draw_instance(pmap, cell.spec, seed, robot_radius_m=config.robot_radius_m)
-            max_tasks, max_distance = config.max_tasks, config.max_distance_m
-        else:
-            seed = family_seed(pmap.name, cell.family, cell.spec, trial)
-            draw = draw_family(pmap, cell.family, cell.spec, seed, robot_radius_m=config.robot_radius_m,
-                               max_tasks=config.max_tasks, max_distance_m=config.max_distance_m)
-            instance, max_tasks, max_distance = draw.instance, draw.max_tasks, draw.max_distance_m
-        progress = (lambda d, t, s=spec, k=trial: on_matrix(s, k, d, t)) if on_matrix else None
-        matrices = build_cost_matrices(pmap, instance, config.planner, robot_radius_m=config.robot_radius_m,
+        progress = (lambda d, t, s=instance, k=trial: on_matrix(s, k, d, t)) if on_matrix else None
+
+        def build(drawn, progress=progress):
+            return build_cost_matrices(pmap, drawn, config.planner, robot_radius_m=config.robot_radius_m,
                                        workers=workers, cache_dir=cache_dir, progress=progress, scheduler=scheduler)
-        problem = Problem.from_matrices(
-            f"{spec}-t{trial}", instance.robots, instance.tasks, matrices.C_rt, matrices.C_t, matrices.C_tr,
-            max_tasks=max_tasks, max_distance=max_distance, discount=config.discount,
-            distance_unit=config.distance_unit_m, map=pmap.name)
-        bound = lower_bound_m(problem, threads=workers)
-        digest = problem_digest(problem)
-        label = f"{pmap.name}:{config.planner}:{problem.name}"
+
+        made = missing[0].source.problem(instance, trial, config, build)
+        bound = lower_bound_m(made.problem, threads=workers)
+        digest = problem_digest(made.problem)
         for cell in missing:
-            jobs.append(Job(group=group, instance=spec, trial=trial, seed=seed, solver_seed=trial, entry=cell.entry,
-                            settings=settings[cell.entry.label], config_hash=cell.key.config_hash, problem=problem,
-                            matrix_time_s=matrices.build_time_s, lower_bound_m=bound, problem_hash=digest,
-                            instance_label=label))
+            jobs.append(Job(group=group, instance=instance, trial=trial, seed=made.seed, solver_seed=trial,
+                            entry=cell.entry, settings=settings[cell.entry.label], config_hash=cell.key.config_hash,
+                            problem=made.problem, matrix_time_s=made.matrix_time_s, lower_bound_m=bound,
+                            problem_hash=digest, instance_label=made.label))
     return jobs
-
-
-def problem_jobs(group: str, cells: list[GridCell], settings: dict, read: dict) -> list[Job]:
-    """The jobs of the cells of one problem file: its own problem (matrices, limits), no matrices built;
-    a file of another format is read with the group's ``read`` options."""
-    path = cells[0].problem
-    problem = read_problem(path, read)
-    bound, digest = lower_bound_m(problem), problem_digest(problem)
-    return [Job(group=group, instance=cell.instance, trial=cell.trial, seed=0, solver_seed=cell.trial,
-                entry=cell.entry, settings=settings[cell.entry.label], config_hash=cell.key.config_hash,
-                problem=problem, matrix_time_s=0.0, lower_bound_m=bound, problem_hash=digest,
-                instance_label=f"file:{cell.instance}") for cell in cells]
 
 
 def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> RunRow:
@@ -149,8 +123,8 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> RunRow:
     repeats them has no comparable length and is scored with the penalty distance, like a failure.
     A solve whose measured time exceeds the limit is a timeout (the paper's rule), whatever the kill at
     the limit plus grace did; so is an anytime solve that answered past its search budget beyond the
-    budget rule (:func:`~mrtpp.core.solver.over_budget`: 2%, at least 0.1 s), and one that answered with ``info["status"] ==``
-    :data:`~mrtpp.core.solver.NO_CONVERGENCE` (it stopped early only because it could never finish, e.g. CBBA
+    budget rule (:func:`~mrtpp.core.solver.over_budget`: 2%, at least 0.1 s), and one whose outcome says it did
+    not converge (``converged = False``: it stopped early only because it could never finish, e.g. CBBA
     whose rounds repeat). Their routes and measured time are kept for inspection, not scored.
     """
     row: RunRow = {
@@ -165,16 +139,16 @@ def make_row(job: Job, outcome: SolveOutcome, config: BenchConfig) -> RunRow:
     }
     row["concurrent_solves"] = outcome.concurrent_solves
     returned = outcome.status == "returned"
-    unconverged = returned and outcome.info.get("status") == NO_CONVERGENCE
-    budget_s = job.settings.get("budget_s")
+    unconverged = returned and not outcome.ended.converged
+    budget_s = config.solve_terms(job.settings)[1].budget_s  # the search budget its stopping rule gave
     late = returned and over_budget(outcome.solve_time_s, budget_s)
     if returned and (outcome.solve_time_s > config.time_limit_s or unconverged or late):
         if unconverged:
-            error = f"stopped without converging ({outcome.info.get('stopped_by')}) after {outcome.solve_time_s:.4g} s"
+            error = f"stopped without converging ({outcome.ended.stopped_by}) after {outcome.solve_time_s:.4g} s"
         elif outcome.solve_time_s > config.time_limit_s:
             error = f"answered after {outcome.solve_time_s:.4g} s, over the {config.time_limit_s:g} s limit"
         else:
-            note = outcome.info.get("budget_note")
+            note = outcome.ended.budget_note
             error = (f"answered after {outcome.solve_time_s:.4g} s, over its {budget_s:g} s search budget"
                      + (f" ({note})" if note else ""))
         row.update(status="timeout", solve_time_s=config.time_limit_s, routes=outcome.routes, violations=[],
@@ -230,7 +204,8 @@ def run_grid(
     shared the machine with another solve (their times are inflated); ``store`` is the caller's open store,
     opened under its :class:`~mrtpp.store.results.CoordinatorLock` (else this call takes the lock and opens
     the store itself); ``on_start`` gets the number of pending runs, ``on_row`` every stored row as soon as
-    it is committed.
+    it is committed. When every job has run, the paths of the grid's route picture are planned and stored
+    if the store has none for its run (:func:`mrtpp.store.pictures.store_route_pictures`).
     """
     if store is None:
         with CoordinatorLock(results_dir), ResultsStore(results_dir) as own:
@@ -258,6 +233,7 @@ def run_grid(
             on_row(row)
 
     executor.run(jobs, config, finished)
+    store_route_pictures(store, [config])
     return RunSummary(len(jobs), total - len(jobs), failures, time.perf_counter() - begin)
 
 

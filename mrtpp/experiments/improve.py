@@ -20,14 +20,13 @@ from mrtpp.store.results import CoordinatorLock, ResultsStore
 from mrtpp.store.best_known import BestKnown, offer_to_registry, registry_path, registry_with
 from mrtpp.core.errors import InputError
 from mrtpp.sources.scenario import parse_spec
-from mrtpp.core.solver import declared
-
-IMPROVERS = ("lkh3-minmax", "auction-ls", "ortools-minmax")  # the strongest anytime searches, when registered
+from mrtpp.core.solver import declared, solvers_with_role
 
 
 def default_improvers() -> tuple[str, ...]:
-    """The registered solvers of :data:`IMPROVERS`."""
-    return tuple(name for name in IMPROVERS if name in registry.TASK_SOLVERS)
+    """The registered solvers that declare the ``improver`` role (:data:`mrtpp.core.solver.ROLES`): the
+    strongest anytime searches."""
+    return solvers_with_role("improver")
 
 
 def improvement_config(config: BenchConfig, solvers: tuple[str, ...], budget_s: float) -> BenchConfig:
@@ -59,8 +58,8 @@ def improvement_grid(spec: str, *, trials: int, budget_s: float, seeds: int, sol
     if trials < 1 or seeds < 1 or not budget_s > 0:
         raise InputError("--trials and --solver-seeds must be at least 1 and --budget positive")
     name = parse_spec(spec).name
-    base = replace(load_config("bench"), name=f"best-known-{name}", groups=(Group("", (name,)),), trials=trials,
-                   **{k: v for k, v in {"map": map_spec, "planner": planner}.items() if v is not None})
+    base = replace(load_config("bench"), name=f"best-known-{name}", groups=(Group.of("", instances=[name]),),
+                   trials=trials, **{k: v for k, v in {"map": map_spec, "planner": planner}.items() if v is not None})
     config = improvement_config(base, default_improvers() if solvers is None else tuple(solvers), budget_s)
     validate_grid(config)
     return config
@@ -68,7 +67,7 @@ def improvement_grid(spec: str, *, trials: int, budget_s: float, seeds: int, sol
 
 def draw_lines(config: BenchConfig, merged: dict[str, BestKnown], before: dict[str, BestKnown]) -> list[str]:
     """One line per draw of the improvement grid ``config`` in ``merged``: its best-known now, and before."""
-    name = config.groups[0].instances[0]
+    name = config.groups[0].names()[0]
     suffixes = tuple(f":{name}-t{trial}" for trial in range(config.trials))
     lines = []
     for key, entry in sorted(merged.items(), key=lambda item: item[1].instance):

@@ -58,6 +58,8 @@ from mrtpp.planning.cases import CASES_FORMAT
 from mrtpp.planning.check import ShapelyCollisionCheck
 from mrtpp.planning.collision import CollisionModel
 
+RECORD_KEYS = {"pairs": ("env",), "queries": ("env", "planner")}
+"""The fields that identify each kind of record the study stores (:attr:`mrtpp.core.study.Study.record_keys`)."""
 SUMMARY_COLUMNS = ["env", "planner", "tests", "time_ms_mean", "time_ms_median", "length_m_mean",
                    "failures", "over_optimum_pct_mean", "over_optimum_pct_max", "collisions",
                    "expansions_mean", "exp_reduction_pct", "no_longer_pct", "encoder_ms_mean"]
@@ -376,7 +378,8 @@ def run_paths_experiment(config: PathsConfig, results_dir: str | os.PathLike, te
     results_dir = Path(results_dir)
     if records is None:
         with CoordinatorLock(results_dir), ResultsStore(results_dir) as store:
-            return run_paths_experiment(config, results_dir, tests, progress, store.study_records("paths"))
+            return run_paths_experiment(config, results_dir, tests, progress,
+                                        store.study_records("paths", RECORD_KEYS))
     cases_dir = results_dir / "paths"
     cases_dir.mkdir(parents=True, exist_ok=True)
     for entry in config.maps:

@@ -13,8 +13,9 @@ For every size of ``mrtpp/scenarios/scaling.toml`` (T100R10 to T10000R1000 on th
   process whose only child is the solver's, so that child's peak memory can be read back;
 * a solver whose run at one size is not ``ok`` (timed out, crashed or infeasible) is not run at the
   larger sizes: those are recorded as ``skipped``, naming the run that stopped it;
-* the OVS-vs-exact comparison (:data:`COMPARE_SOLVERS`): the same solver also solves the problem built
-  on the exact matrices, and both plans are evaluated on the exact lengths, the true travel distance.
+* the OVS-vs-exact comparison: a solver that declares the ``matrix-comparison`` role
+  (:data:`mrtpp.core.solver.ROLES`) also solves the problem built on the exact matrices, and both plans
+  are evaluated on the exact lengths, the true travel distance.
   :func:`compare_on_table1` does the same on the Table I trial-0 draws.
 
 * peak resident memory per stage: the matrix build's process, the coordinator while it builds the
@@ -45,6 +46,7 @@ from mrtpp.core.provenance import machine, versions
 from mrtpp.sources.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.core.problem import Problem, Solution, evaluate
+from mrtpp.core.solver import declared, solvers_with_role
 from mrtpp.sources.scenario import derive_seed, draw_instance, parse_spec
 
 MATRIX_PLANNERS = ("ovs", "exact")
@@ -52,23 +54,21 @@ MATRIX_PLANNERS = ("ovs", "exact")
 OVS_MAX_TASKS = 5000
 """Past this many tasks only the exact matrices are built, and every solver solves on them: OVS took 1121 s
 on two processes at T5000R500 and would take about 75 min at T10000R1000 (the exact builder: seconds)."""
-COMPARE_SOLVERS = ("auction", "cbba-warped")
-"""Solvers run on both matrices: the proposed method and a consensus method that plans differently (the
-converging CBBA: the paper profile's cycling would compare two timeouts)."""
-OPTIONAL_SOLVERS = ("auction-ls",)
-"""Solvers added to the study when they are registered."""
+COMPARE_ROLE = "matrix-comparison"
+"""The role of the solvers run on both matrices (:func:`mrtpp.core.solver.solvers_with_role`)."""
 
 Note = Callable[[str], None]
+
+_SOLVE_KEY = ("study", "instance", "solver", "matrices", "budget_s", "seed", "config_hash")
+RECORD_KEYS = {"provenance": ("study",), "matrix": ("instance", "planner"), "problem": ("instance",),
+               "solve": _SOLVE_KEY, "skipped": _SOLVE_KEY}
+"""The fields that identify each kind of record the study stores (:attr:`mrtpp.core.study.Study.record_keys`)."""
 
 
 def scaling_config(time_limit_s: float | None = None, budget_s: float | None = None,
                    path: str | Path = "scaling") -> BenchConfig:
-    """``mrtpp/scenarios/scaling.toml`` (or ``path``) with the registered :data:`OPTIONAL_SOLVERS` and any override."""
-    config = load_config(path)
-    extra = tuple(SolverEntry(name, name) for name in OPTIONAL_SOLVERS
-                  if name in registry.TASK_SOLVERS and name not in {e.name for e in config.solvers})
-    config, _ = with_overrides(replace(config, solvers=config.solvers + extra), time_limit_s=time_limit_s,
-                               budget_s=budget_s)
+    """``mrtpp/scenarios/scaling.toml`` (or ``path``) with any override."""
+    config, _ = with_overrides(load_config(path), time_limit_s=time_limit_s, budget_s=budget_s)
     return config
 
 
@@ -193,7 +193,7 @@ def run_scaling(config: BenchConfig, records: StudyRecords, *, workers: int, cac
                      "workers": workers, "time_limit_s": config.time_limit_s, "budget_s": config.budget_s})
     pmap = load_map(config.map)
     stopped: dict[str, str] = {}
-    for spec in (spec for group in config.groups for spec in group.instances):
+    for spec in (spec for group in config.groups for spec in group.names()):
         instance = draw_instance(pmap, spec, derive_seed(pmap.name, spec, 0), robot_radius_m=config.robot_radius_m)
         size = size_config(config, spec)
         for planner in MATRIX_PLANNERS if size.planner == config.planner else (size.planner,):
@@ -221,7 +221,7 @@ def run_scaling(config: BenchConfig, records: StudyRecords, *, workers: int, cac
 def size_config(config: BenchConfig, spec: str) -> BenchConfig:
     """The grid of one size: trial 0 of ``spec``, on exact matrices past :data:`OVS_MAX_TASKS` tasks."""
     planner = config.planner if parse_spec(spec).n_tasks <= OVS_MAX_TASKS else "exact"
-    return replace(config, groups=(Group("", (spec,)),), trials=1, planner=planner)
+    return replace(config, groups=(Group.of("", instances=[spec]),), trials=1, planner=planner)
 
 
 def _reset_peak() -> None:
@@ -235,10 +235,10 @@ def _reset_peak() -> None:
 
 def _one_size_solve(records: StudyRecords, config: BenchConfig, job: Job, config_hash: str, stopped: dict[str, str],
                     exact: Problem, note: Note) -> None:
-    """The OVS solve of ``job`` and, for a :data:`COMPARE_SOLVERS` entry, its exact-matrix solve."""
+    """The OVS solve of ``job`` and, for a solver of the :data:`COMPARE_ROLE`, its exact-matrix solve."""
     label = job.entry.label
     runs = [(config.planner, job)]
-    if job.entry.name in COMPARE_SOLVERS and config.planner != "exact":
+    if COMPARE_ROLE in declared(registry.task_solver(job.entry.name), "roles") and config.planner != "exact":
         runs.append(("exact", replace(job, problem=exact)))
     for matrices, run in runs:
         key = {"kind": "solve", "study": "scaling", "instance": job.instance, "solver": label,
@@ -258,7 +258,8 @@ def _one_size_solve(records: StudyRecords, config: BenchConfig, job: Job, config
 
 def compare_on_table1(records: StudyRecords, *, time_limit_s: float, workers: int, cache_dir: Path,
                       note: Note | None = None) -> None:
-    """OVS-planned against exact-planned plans of :data:`COMPARE_SOLVERS` on the Table I trial-0 draws.
+    """OVS-planned against exact-planned plans of the solvers of the :data:`COMPARE_ROLE` on the Table I
+    trial-0 draws.
 
     Both plans are evaluated on the exact lengths. Each instance appears once (T200R50 is in both of
     Table I's groups).
@@ -266,7 +267,7 @@ def compare_on_table1(records: StudyRecords, *, time_limit_s: float, workers: in
     note = note or (lambda text: None)
     table1 = load_config("table1")
     config = replace(table1, trials=1, time_limit_s=time_limit_s,
-                     solvers=tuple(SolverEntry(name, name) for name in COMPARE_SOLVERS))
+                     solvers=tuple(SolverEntry(name, name) for name in solvers_with_role(COMPARE_ROLE)))
     pmap = load_map(config.map)
     seen = set()
     for job in pending_jobs(config, set(), cache_dir=cache_dir, workers=workers):

@@ -5,13 +5,14 @@ tasks and 15 km per robot, discount 0.95, bids in km), the failure limit and its
 the anytime search budget of the min-max baselines, the solvers and the instance groups.
 
 A grid's identity is its name plus every setting that changes results (:data:`IDENTITY_FIELDS`, the map
-by its content); trials, solvers and instances only extend a grid. :func:`grid_name` gives a grid run
-with other settings than its scenario file a name of its own, so its tables never overwrite another's.
+by its content); trials, solvers and instances only extend a grid. A group's instances come from the
+instance sources its keys name (:mod:`mrtpp.sources.base`): ``instances`` draws, ``problems`` files, or a
+source of your own. :func:`grid_name` gives a grid run with other settings than its scenario file a name
+of its own, so its tables never overwrite another's.
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import NamedTuple
@@ -22,13 +23,12 @@ from mrtpp.core import registry
 from mrtpp.core.study import check_kind, read_scenario
 from mrtpp.core.data import SCENARIO_DIR  # noqa: F401 (where a bare scenario name is looked up)
 from mrtpp.core.digests import json_digest
-from mrtpp.core.errors import InputError, shown
+from mrtpp.core.errors import InputError
 from mrtpp.maps import load_map, map_to_dict
-from mrtpp.sources.families import PAPER_FAMILY, TASK_LIMIT_KEPT, draw_family, family_names, family_seed
-from mrtpp.sources.formats import instance_format, read_instance
-from mrtpp.core.problem import PROBLEM_FORMAT, Problem, load_problem
-from mrtpp.sources.scenario import derive_seed, draw_instance, is_spec, parse_spec
+from mrtpp.sources.base import Source
+from mrtpp.sources.scenario import parse_spec
 from mrtpp.core.solver import declared
+from mrtpp.core.stopping import StoppingRule
 
 BUDGET_SHARE_OF_LIMIT = 0.8  # a budget not given on the command line is fitted to at most this share of the limit
 IDENTITY_FIELDS = ("map", "planner", "robot_radius_m", "time_limit_s", "budget_s", "penalty_m", "max_tasks",
@@ -54,83 +54,81 @@ class SolverEntry:
 
 @dataclass(frozen=True)
 class Group:
-    """A named list of instances (Table I has two), from two sources.
+    """A named list of instances (Table I has two), from one or more instance sources.
 
-    ``instances``: random draws on the grid's map, one per trial (``T200R50`` specs, seeds from map, spec
-    and trial). ``problems``: instance files (their paths, a folder already listed) of any format
-    :func:`mrtpp.sources.formats.read_instance` reads (``mrtpp-problem/1``, TSPLIB, the min-max mTSP text
-    format), each one fixed problem run as trial 0 under its file name (the stem) with its own points,
-    matrices and limits; ``read`` holds the reader's options for the files that are not
-    ``mrtpp-problem/1`` (``robots``, ``depots``, ``real_distances``, ``max_tasks``, ``max_distance``).
+    Each source is built from the keys of the group's ``[[groups]]`` entry that name it (``instances``
+    draws, ``problems`` files, :data:`mrtpp.core.registry.INSTANCE_SOURCES`); the group's instances are
+    theirs, source by source.
     """
 
     name: str
-    instances: tuple[str, ...]
-    problems: tuple[str, ...] = ()
-    read: dict = field(default_factory=dict)
-    published: dict = field(default_factory=dict)
-    """``{"file": CSV path, "source": who published}``: the best published largest route of problem files
-    (CSV columns ``file`` and ``best_published``), offered to the registry as :class:`~mrtpp.store.best_known.Published`."""
-    family: str = PAPER_FAMILY
-    """The instance family its ``instances`` are drawn from (:mod:`mrtpp.sources.families`); a draw of another
-    family than the paper's is named ``<family>-<spec>``, e.g. ``clustered-T200R20``."""
+    sources: tuple[Source, ...]
 
-    def read_problem(self, path: str) -> Problem:
-        """The problem of one of the group's files, read with the group's options."""
-        return read_problem(path, self.read)
-
-    def instance_name(self, spec: str) -> str:
-        """The name a drawn instance of this group is stored under."""
-        return spec if self.family == PAPER_FAMILY else f"{self.family}-{spec}"
+    @classmethod
+    def of(cls, name: str, **table) -> "Group":
+        """The group a ``[[groups]]`` entry of these keys makes (relative paths from the current folder),
+        e.g. ``Group.of("g", instances=["T8R2"])``."""
+        return group_from_table({"name": name, **table}, Path("."), f"group '{name}'")
 
     def names(self) -> list[str]:
-        """Every instance name of the group: the draws, then the problem files' stems."""
-        return [self.instance_name(spec) for spec in self.instances] + [problem_name(path) for path in self.problems]
+        """Every instance name of the group, source by source."""
+        return [instance for source in self.sources for instance, _ in source.cells(1)]
+
+    def to_dict(self) -> dict:
+        """The group's stored form: its name and every source's keys."""
+        data = {"name": self.name}
+        for source in self.sources:
+            data.update(source.to_dict())
+        return data
 
 
-PROBLEM_SUFFIXES = (".json", ".txt", ".tsp", ".atsp", ".tsp.gz", ".atsp.gz")
-"""What a problem folder's files are listed by."""
-READ_OPTIONS = ("robots", "depots", "real_distances", "max_tasks", "max_distance")
+def _source_keys(classes: dict[str, type], name: str, data: dict) -> dict:
+    """The keys of group entry ``data`` that source ``name`` takes: its own and those of its options given."""
+    return {key: data[key] for key in (name, *sorted(classes[name].options)) if key in data}
 
 
-def problem_name(path: str) -> str:
-    """The instance name of a problem file in a grid: its file name without its suffixes."""
-    name = Path(path).name
-    suffix = next((s for s in sorted(PROBLEM_SUFFIXES, key=len, reverse=True) if name.endswith(s)), "")
-    return name[:len(name) - len(suffix)] if suffix else Path(path).stem
+def group_from_table(data, base: Path, where: str) -> Group:
+    """The group of a scenario's ``[[groups]]`` entry ``data`` (relative paths relative to ``base``).
+
+    Raises
+    ------
+    InputError
+        ``data`` names no source, has a key no registered source takes, an option whose source it does not
+        name, or a source rejects its keys (naming ``where``).
+    """
+    classes = registry.sources.loaded()
+    if not isinstance(data, dict) or not any(name in data for name in classes):
+        raise InputError(f"{where}: every [[groups]] entry needs " + " or ".join(f"'{name}'" for name in classes))
+    owners = {option: name for name in reversed(list(classes)) for option in classes[name].options}
+    chosen = [name for name in classes if name in data]
+    for key in data:
+        if key == "name" or key in chosen:
+            continue
+        if key not in owners:
+            raise InputError(f"{where}: unknown key '{key}' in a [[groups]] entry (known: name, "
+                             f"{', '.join([*classes, *sorted(owners)])})")
+        if not any(key in classes[name].options for name in chosen):
+            raise InputError(f"{where}: '{key}' applies to '{owners[key]}'; this group has none")
+    sources = tuple(classes[name].from_table(_source_keys(classes, name, data), base, where) for name in chosen)
+    return Group(str(data.get("name", "")), sources)
 
 
-def read_problem(path: str, options: dict) -> Problem:
-    """``path`` as a problem: an ``mrtpp-problem/1`` file as it stands, another format with ``options``."""
-    if instance_format(path) == PROBLEM_FORMAT:
-        return load_problem(path)
-    return read_instance(path, **options)
+def group_from_dict(data: dict) -> Group:
+    """Inverse of :meth:`Group.to_dict`: the stored group's sources, each from its stored keys, unchecked.
 
-
-def _natural(path: Path) -> list:
-    """Sort key: the file name with its runs of digits as numbers (``mtsp51_10`` after ``mtsp51_5``)."""
-    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path.name)]
-
-
-def problem_files(base: Path, items, source) -> tuple[str, ...]:
-    """The problem files ``items`` name (files, or folders of ``*.json``), relative to ``base``, in order."""
-    if not isinstance(items, list) or not all(isinstance(item, str) for item in items):
-        raise InputError(f"{source}: 'problems' must be a list of problem files or folders")
-    found = []
-    for item in items:
-        path = Path(item) if Path(item).is_absolute() else base / item
-        if path.is_dir():
-            listed = sorted((p for p in path.iterdir() if p.is_file() and p.name.endswith(PROBLEM_SUFFIXES)),
-                            key=_natural)
-            if not listed:
-                raise InputError(f"{source}: problem folder '{item}' holds no instance file "
-                                 f"({', '.join(PROBLEM_SUFFIXES)})")
-            found += listed
-        elif path.is_file():
-            found.append(path)
-        else:
-            raise InputError(f"{source}: no problem file or folder '{item}'")
-    return tuple(str(path) for path in found)
+    Raises
+    ------
+    InputError
+        The stored group has a key of no registered source (a plug-in that is not registered now).
+    """
+    classes = registry.sources.loaded()
+    owned = set(classes) | {option for cls in classes.values() for option in cls.options}
+    unknown = sorted(set(data) - owned - {"name"})
+    if unknown:
+        raise InputError(f"stored group '{data.get('name', '')}': key '{unknown[0]}' of no registered instance "
+                         "source (is its plug-in registered?)")
+    return Group(data["name"], tuple(classes[name].from_dict(_source_keys(classes, name, data))
+                                     for name in classes if name in data))
 
 
 class RunKey(NamedTuple):
@@ -154,11 +152,8 @@ class GridCell:
     group: str
     entry: SolverEntry
     key: RunKey
-    problem: str | None = None
-    """The problem file of a cell from a problem source (``None``: a random draw on the map)."""
-    spec: str | None = None
-    """The ``T<tasks>R<robots>`` spec of a drawn cell, drawn from ``family``."""
-    family: str = PAPER_FAMILY
+    source: Source = field(compare=False, repr=False)
+    """The instance source that makes the cell's problem."""
 
     @property
     def instance(self) -> str:
@@ -200,21 +195,29 @@ class BenchConfig:
         in each: its cells appear once per group.
         """
         hashes = [(entry, self.config_hash(entry)) for entry in self.solvers]
-        cells = []
-        for group in self.groups:
-            cells += [GridCell(group.name, entry, RunKey(group.instance_name(spec), trial, entry.label, config_hash),
-                               spec=spec, family=group.family)
-                      for spec in group.instances for trial in range(self.trials) for entry, config_hash in hashes]
-            cells += [GridCell(group.name, entry, RunKey(problem_name(path), 0, entry.label, config_hash), path)
-                      for path in group.problems for entry, config_hash in hashes]
-        return cells
+        return [GridCell(group.name, entry, RunKey(instance, trial, entry.label, config_hash), source)
+                for group in self.groups for source in group.sources
+                for instance, trial in source.cells(self.trials) for entry, config_hash in hashes]
 
     def solver_settings(self, entry: SolverEntry) -> dict:
-        """Constructor settings of ``entry``, plus the search budget for solvers that take one."""
+        """The settings a run of ``entry`` is stored and digested with: its constructor settings, plus the
+        search budget ``budget_s`` for solvers that take one (given to the solver by :meth:`solve_terms`)."""
         settings = dict(entry.settings)
         if declared(registry.task_solver(entry.name), "anytime"):
             settings.setdefault("budget_s", self.budget_s)
         return settings
+
+    def solve_terms(self, settings: dict) -> tuple[dict, StoppingRule]:
+        """What the solver of a run with ``settings`` (:meth:`solver_settings`) is given: its constructor
+        settings, and its stopping rule of the grid's failure limit and the run's search budget.
+
+        Raises
+        ------
+        InputError
+            A search budget that is not a positive number of seconds.
+        """
+        constructor = dict(settings)
+        return constructor, StoppingRule(self.time_limit_s, constructor.pop("budget_s", None))
 
     def config_hash(self, entry: SolverEntry) -> str:
         """Hash of everything that can change a run's outcome besides the instance and trial.
@@ -255,41 +258,11 @@ def load_config(path: str | Path) -> BenchConfig:
                 values[key] = kind(data[key])
             except (TypeError, ValueError):
                 raise InputError(f"{path}: '{key}' must be a {kind.__name__}") from None
-    groups = tuple(_group(path, g) for g in data.get("groups", []))
+    groups = tuple(group_from_table(g, path.parent, str(path)) for g in data.get("groups", []))
     solvers = tuple(_solver(path, s) for s in data.get("solvers", []))
     if not groups or not solvers:
         raise InputError(f"{path}: needs at least one [[groups]] and one [[solvers]] entry")
     return _checked(BenchConfig(name=values.pop("name", path.stem), groups=groups, solvers=solvers, **values), path)
-
-
-def _group(path: Path, data: dict) -> Group:
-    if not isinstance(data, dict) or not ("instances" in data or "problems" in data):
-        raise InputError(f"{path}: every [[groups]] entry needs 'instances' or 'problems'")
-    specs = tuple(str(spec) for spec in data.get("instances", []))
-    for spec in specs:
-        parse_spec(spec)
-    problems = problem_files(path.parent, data["problems"], path) if "problems" in data else ()
-    read = data.get("read", {})
-    if not isinstance(read, dict) or set(read) - set(READ_OPTIONS):
-        raise InputError(f"{path}: 'read' takes {', '.join(READ_OPTIONS)}")
-    if read and not problems:
-        raise InputError(f"{path}: 'read' applies to 'problems' files; this group has none")
-    published = data.get("published", {})
-    if published:
-        if not (isinstance(published, dict) and set(published) == {"file", "source"} and problems):
-            raise InputError(f"{path}: 'published' takes file (a CSV of file, best_published) and source, "
-                             "in a group with 'problems'")
-        csv_path = Path(published["file"])
-        csv_path = csv_path if csv_path.is_absolute() else path.parent / csv_path
-        if not csv_path.is_file():
-            raise InputError(f"{path}: no published-values file '{published['file']}'")
-        published = {"file": str(csv_path), "source": str(published["source"])}
-    family = data.get("family", PAPER_FAMILY)
-    if family not in family_names():
-        raise InputError(f"{path}: unknown family {shown(family)} (known: {', '.join(family_names())})")
-    if family != PAPER_FAMILY and not specs:
-        raise InputError(f"{path}: 'family' applies to 'instances' draws; this group has none")
-    return Group(str(data.get("name", "")), specs, problems, dict(read), dict(published), family)
 
 
 def _solver(path: Path, data: dict) -> SolverEntry:
@@ -323,7 +296,7 @@ def _checked(config: BenchConfig, source) -> BenchConfig:
 def solver_entries(text: str) -> tuple[SolverEntry, ...]:
     """``--solvers a,b`` or ``all`` (every registered task solver)."""
     if text.strip() == "all":
-        names = sorted(registry.TASK_SOLVERS)
+        names = sorted(registry.solvers.names())
     else:
         names = [name.strip() for name in text.split(",") if name.strip()]
     for name in names:
@@ -363,7 +336,7 @@ def bench_grid(spec: str, *, solvers: str | None = None, **overrides) -> tuple[B
     takes them, ``None`` = keep) and ``note`` the line :func:`with_overrides` may give.
     """
     name = parse_spec(spec).name
-    defaults = replace(load_config("bench"), name=f"bench-{name}", groups=(Group("", (name,)),))
+    defaults = replace(load_config("bench"), name=f"bench-{name}", groups=(Group.of("", instances=[name]),))
     config, note = with_overrides(defaults, **overrides, solvers=solver_entries(solvers) if solvers else None)
     return config, defaults, note
 
@@ -394,49 +367,30 @@ def grid_name(config: BenchConfig, defaults: BenchConfig) -> str:
 def validate_grid(config: BenchConfig) -> None:
     """Check everything a grid needs before anything is written: map, planner, solvers, instances.
 
-    The largest instance's first trial is drawn, so a map that cannot hold the grid's instances (no depot
-    area, too crowded) fails here rather than after the store was opened.
+    Each instance source checks its own (:meth:`~mrtpp.sources.base.Source.validate`): a drawing source
+    draws its largest instance's first trial, so a map that cannot hold the grid's instances (no depot area,
+    too crowded) fails here rather than after the store was opened; a file source reads its files.
 
     Raises
     ------
     InputError
-        The map cannot be read or cannot hold an instance (no depot area, too crowded), a planner or
-        solver is unknown, or an instance needs more tasks than its robots may take
-        (``robots * max_tasks < tasks``).
+        The map cannot be read, a planner or solver is unknown, one instance name comes from two origins
+        (two files, a file and a draw), or a source cannot make its instances (a map that cannot hold them,
+        an instance that needs more tasks than its robots may take, an unreadable file).
     """
-    pmap = load_map(config.map)
+    load_map(config.map)
     registry.path_planner(config.planner)
     for entry in config.solvers:
         registry.task_solver(entry.name)
-    draws = [(group.family, parse_spec(spec)) for group in config.groups for spec in group.instances]
-    specs = [spec for family, spec in draws if family == PAPER_FAMILY]
-    for family, spec in draws:
-        if family in TASK_LIMIT_KEPT and spec.n_robots * config.max_tasks < spec.n_tasks:
-            raise InputError(f"{spec.name}: {spec.n_robots} robots x max_tasks {config.max_tasks} cannot take "
-                             f"{spec.n_tasks} tasks")
-    files = {}
-    group_of = {path: group for group in config.groups for path in group.problems}
-    for path in (path for group in config.groups for path in group.problems):
-        if files.setdefault(problem_name(path), path) != path:
-            raise InputError(f"problem files {files[problem_name(path)]} and {path} share the instance name "
-                             f"'{problem_name(path)}'")
-        if is_spec(problem_name(path)):
-            raise InputError(f"problem file {path}: a name such as '{problem_name(path)}' is a random draw's; "
-                             "rename the file")
-        group_of[path].read_problem(path)
-    drawn = {group.instance_name(spec) for group in config.groups for spec in group.instances}
-    clash = sorted(set(files) & drawn)
-    if clash:
-        raise InputError(f"problem file {files[clash[0]]}: its name '{clash[0]}' is also a drawn instance")
-    if specs:
-        largest = max(specs, key=lambda spec: (spec.n_tasks + spec.n_robots, spec.n_tasks))
-        draw_instance(pmap, largest, derive_seed(pmap.name, largest.name, 0), robot_radius_m=config.robot_radius_m)
-    for family in sorted({family for family, _ in draws} - {PAPER_FAMILY}):
-        largest = max((spec for f, spec in draws if f == family), key=lambda spec: (spec.n_tasks + spec.n_robots,
-                                                                                     spec.n_tasks))
-        draw_family(pmap, family, largest, family_seed(pmap.name, family, largest.name, 0),
-                    robot_radius_m=config.robot_radius_m, max_tasks=config.max_tasks,
-                    max_distance_m=config.max_distance_m)
+    origins: dict[str, str] = {}
+    for source in (source for group in config.groups for source in group.sources):
+        for instance, _ in source.cells(1):
+            origin = source.origin(instance)
+            if origins.setdefault(instance, origin) != origin:
+                raise InputError(f"instance '{instance}' comes from {origins[instance]} and from {origin}; "
+                                 "rename one")
+    for source in (source for group in config.groups for source in group.sources):
+        source.validate(config)
 
 
 def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
@@ -457,20 +411,16 @@ def grid_rows(config: BenchConfig, rows: list[dict]) -> list[dict]:
 
 def config_to_dict(config: BenchConfig) -> dict:
     """A JSON-ready form of ``config`` (stored with the runs so reports need no scenario file)."""
-    data = asdict(config)
-    for group in data["groups"]:
-        for key in ("problems", "read", "published"):
-            if not group[key]:
-                del group[key]  # a grid of random draws is stored as before problem sources
-        if group["family"] == PAPER_FAMILY:
-            del group["family"]
+    data = asdict(replace(config, groups=()))
+    data["groups"] = [group.to_dict() for group in config.groups]
     return data
 
 
 def extended_grid(stored: dict, new: dict) -> dict:
     """The stored grid ``stored`` extended by a run of the same settings ``new`` (both
-    :func:`config_to_dict` forms): its solvers, groups, instances and problem files first, then the new
-    ones; the larger trial count. A run of some solvers, or of fewer trials, never shrinks the grid."""
+    :func:`config_to_dict` forms): its solvers, groups and every list of a group (its draws' specs, its
+    problem files) first, then the new ones; the larger trial count. A run of some solvers, or of fewer
+    trials, never shrinks the grid."""
     merged = {**new, "trials": max(stored["trials"], new["trials"])}
     labels = {solver["label"] for solver in stored["solvers"]}
     merged["solvers"] = stored["solvers"] + [solver for solver in new["solvers"] if solver["label"] not in labels]
@@ -480,11 +430,12 @@ def extended_grid(stored: dict, new: dict) -> dict:
             groups[group["name"]] = group
             continue
         known = groups[group["name"]]
-        for key in ("instances", "problems"):
-            items = list(known.get(key, ()))
-            items += [item for item in group.get(key, ()) if item not in items]
-            if items:
-                known[key] = items
+        for key, value in group.items():
+            if isinstance(value, list):
+                items = list(known.get(key, ()))
+                items += [item for item in value if item not in items]
+                if items:
+                    known[key] = items
     merged["groups"] = list(groups.values())
     return merged
 
@@ -492,7 +443,6 @@ def extended_grid(stored: dict, new: dict) -> dict:
 def config_from_dict(data: dict) -> BenchConfig:
     """Inverse of :func:`config_to_dict`."""
     data = dict(data)
-    groups = tuple(Group(g["name"], tuple(g["instances"]), tuple(g.get("problems", ())), dict(g.get("read", {})),
-                         dict(g.get("published", {})), g.get("family", PAPER_FAMILY)) for g in data.pop("groups"))
+    groups = tuple(group_from_dict(group) for group in data.pop("groups"))
     solvers = tuple(SolverEntry(s["name"], s["label"], dict(s["settings"])) for s in data.pop("solvers"))
     return BenchConfig(groups=groups, solvers=solvers, **data)

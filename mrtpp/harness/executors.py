@@ -70,7 +70,8 @@ class LocalExecutor:
 
     def run(self, jobs, config, done: Done) -> None:
         pending = deque(jobs)
-        solvers = {(job.entry.name, repr(sorted(job.settings.items()))): job.settings for job in pending}
+        solvers = {(job.entry.name, repr(sorted(job.settings.items()))): config.solve_terms(job.settings)[0]
+                   for job in pending}
         if solvers:
             compile_kernels([(name, settings) for (name, _), settings in solvers.items()],
                             limit_s=COMPILE_LIMIT_S * len(solvers))
@@ -79,8 +80,8 @@ class LocalExecutor:
             while pending or running:
                 while pending and len(running) < self.workers:
                     job = pending.popleft()
-                    run = IsolatedSolve(job.problem, job.entry.name, job.settings, config.time_limit_s,
-                                        job.solver_seed, config.grace_s)
+                    settings, stop = config.solve_terms(job.settings)
+                    run = IsolatedSolve(job.problem, job.entry.name, settings, stop, job.solver_seed, config.grace_s)
                     running[run.conn] = [job, run, 0]
                 for slot in running.values():
                     slot[2] = max(slot[2], len(running))
@@ -128,8 +129,9 @@ class DaskExecutor:
 
         futures = {}
         for job in jobs:
-            future = self._client.submit(solve_on_worker, job.problem, job.entry.name, job.settings,
-                                         config.time_limit_s, job.solver_seed, config.grace_s, pure=False)
+            settings, stop = config.solve_terms(job.settings)
+            future = self._client.submit(solve_on_worker, job.problem, job.entry.name, settings, stop,
+                                         job.solver_seed, config.grace_s, pure=False)
             futures[future] = job
         try:
             for future in as_completed(futures):

@@ -1,10 +1,12 @@
 """Run one task solver in its own child process under a hard time limit.
 
 The child (forked, in its own process group so that a solver's own helper processes die with it) builds
-the solver, calls ``solve``, times that call alone with ``time.perf_counter`` (the median of a few calls
-when one takes under 0.1 s: :func:`timed_solve`, which ``mrtpp plan`` times with too) and sends the
-routes back through a pipe. The parent never trusts anything else from the child: distances and
-feasibility are computed later by :func:`mrtpp.core.problem.evaluate`.
+the solver, calls ``solve`` with the run's :class:`~mrtpp.core.stopping.StoppingRule`, times that call
+alone with ``time.perf_counter`` (the median of a few calls when one takes under 0.1 s:
+:func:`timed_solve`, which ``mrtpp plan`` times with too) and sends the routes back through a pipe, with
+the solver's figures and its typed :class:`~mrtpp.core.outcome.Outcome`.
+The parent never trusts anything else from the child: distances and feasibility are computed later by
+:func:`mrtpp.core.problem.evaluate`.
 
 Outcomes: ``returned`` (routes came back), ``timeout`` (no answer by the limit plus the grace period: the
 process group is killed), ``crashed`` (the child died or raised; the message is kept).
@@ -25,8 +27,10 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 
 from mrtpp.core import registry
+from mrtpp.core.outcome import Outcome
 from mrtpp.core.problem import Problem, Solution
 from mrtpp.core.solver import declared
+from mrtpp.core.stopping import StoppingRule
 
 _FORK = multiprocessing.get_context("fork")
 _INTERPRETER_START_S = 30.0  # allowance for a fresh interpreter to import the solver and load its kernels
@@ -43,19 +47,20 @@ class SolveOutcome:
     status: str                     # returned | timeout | crashed
     solve_time_s: float | None = None
     routes: list[list[int]] | None = None
-    info: dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)  # as stored: the solver's figures and its outcome's fields
     error: str | None = None
     concurrent_solves: int | None = None  # most solves running at once on this machine during this one
     machine: dict | None = None  # where it ran, when not on the coordinator's machine (a Dask worker)
+    ended: Outcome = Outcome()  # how a returned solve ended, as the solver said
 
 
-def _timed_solve(instance, problem: Problem, time_limit_s: float, seed: int):
+def _timed_solve(instance, problem: Problem, stop: StoppingRule, seed: int):
     begin = time.perf_counter()
-    solution = instance.solve(problem, time_limit=time_limit_s, seed=seed)
+    solution = instance.solve(problem, stop=stop, seed=seed)
     return time.perf_counter() - begin, solution, [[int(task) for task in route] for route in solution.routes]
 
 
-def timed_solve(instance, problem: Problem, time_limit_s: float, seed: int) -> tuple[float, Solution]:
+def timed_solve(instance, problem: Problem, stop: StoppingRule, seed: int) -> tuple[float, Solution]:
     """Time ``instance.solve`` (built and warmed up by the caller) as every benchmark run is timed.
 
     A call shorter than :data:`REPEAT_BELOW_S` is a few milliseconds of numba code whose single timing
@@ -68,26 +73,26 @@ def timed_solve(instance, problem: Problem, time_limit_s: float, seed: int) -> t
     Returns
     -------
     ``(solve_time_s, solution)``: the time, and the first call's routes (as ``int`` lists) with its
-    ``info`` and the timing keys added. A solver's exception propagates.
+    ``info`` (the timing keys added) and its outcome. A solver's exception propagates.
     """
-    first_s, solution, routes = _timed_solve(instance, problem, time_limit_s, seed)
+    first_s, solution, routes = _timed_solve(instance, problem, stop, seed)
     info = dict(solution.info)
     if first_s < REPEAT_BELOW_S:
         times_s = [first_s]
         while len(times_s) < REPEAT_CALLS and sum(times_s) < REPEAT_TOTAL_S:
-            again_s, _, again = _timed_solve(instance, problem, time_limit_s, seed)
+            again_s, _, again = _timed_solve(instance, problem, stop, seed)
             if again != routes:
                 times_s = [first_s]
                 info["timing"] = "first call only: a repeated call returned other routes"
                 break
             times_s.append(again_s)
         info.update(first_call_s=first_s, timed_calls=len(times_s))
-        return statistics.median(times_s), Solution(routes, info)
-    return first_s, Solution(routes, info)
+        return statistics.median(times_s), Solution(routes, info, solution.outcome)
+    return first_s, Solution(routes, info, solution.outcome)
 
 
-def solve_once(problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> tuple:
-    """Build the solver, warm it up (untimed), time ``solve``: ``(status, time, routes, info, error)``.
+def solve_once(problem: Problem, solver: str, settings: dict, stop: StoppingRule, seed: int) -> SolveOutcome:
+    """Build the solver from its ``settings``, warm it up (untimed), time ``solve`` under ``stop``.
 
     The time is :func:`timed_solve`'s (the median of up to :data:`REPEAT_CALLS` calls when one is short);
     the routes are always the first call's. Any failure, building included, is a ``crashed`` outcome.
@@ -95,11 +100,12 @@ def solve_once(problem: Problem, solver: str, settings: dict, time_limit_s: floa
     try:
         instance = registry.task_solver(solver)(**settings)
         declared(instance, "warm_up")()
-        solve_time_s, solution = timed_solve(instance, problem, time_limit_s, seed)
-        return ("returned", solve_time_s, solution.routes, solution.info, None)
+        solve_time_s, solution = timed_solve(instance, problem, stop, seed)
+        return SolveOutcome("returned", solve_time_s, solution.routes, solution.recorded_info(),
+                            ended=solution.outcome)
     except BaseException as err:  # noqa: BLE001 - every failure of a solver is a recorded crash
         message = f"{type(err).__name__}: {err}".strip()
-        return ("crashed", None, None, {}, message + "\n" + traceback.format_exc(limit=5))
+        return SolveOutcome("crashed", error=message + "\n" + traceback.format_exc(limit=5))
 
 
 def _warm_child(solvers: list[tuple[str, dict]]) -> None:
@@ -129,31 +135,34 @@ def compile_kernels(solvers: list[tuple[str, dict]], limit_s: float) -> None:
     process.join(timeout=5)
 
 
-def _child(conn: Connection, problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int) -> None:
+def _child(conn: Connection, problem: Problem, solver: str, settings: dict, stop: StoppingRule, seed: int) -> None:
     os.setpgid(0, 0)
     try:
-        conn.send(solve_once(problem, solver, settings, time_limit_s, seed))
+        conn.send(solve_once(problem, solver, settings, stop, seed))
     finally:
         conn.close()
 
 
 class IsolatedSolve:
-    """A started child process solving one problem; poll it through :attr:`conn`."""
+    """A started child process solving one problem under ``stop``; poll it through :attr:`conn`.
 
-    def __init__(self, problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int,
+    The child is killed at the rule's failure limit plus ``grace_s`` seconds.
+    """
+
+    def __init__(self, problem: Problem, solver: str, settings: dict, stop: StoppingRule, seed: int,
                  grace_s: float = 5.0) -> None:
         parent_conn, child_conn = _FORK.Pipe(duplex=False)
         self.conn = parent_conn
-        self.time_limit_s = time_limit_s
-        self.deadline = time.monotonic() + time_limit_s + grace_s
-        self._process = _FORK.Process(target=_child, args=(child_conn, problem, solver, settings, time_limit_s, seed))
+        self.time_limit_s = stop.limit_s
+        self.deadline = time.monotonic() + stop.limit_s + grace_s
+        self._process = _FORK.Process(target=_child, args=(child_conn, problem, solver, settings, stop, seed))
         self._process.start()
         child_conn.close()
 
     def result(self) -> SolveOutcome:
         """Read the answer once :attr:`conn` is ready (data or end of file)."""
         try:
-            status, solve_time_s, routes, info, error = self.conn.recv()
+            outcome = self.conn.recv()
         except (EOFError, OSError):
             self._process.join(timeout=5)
             code = self._process.exitcode
@@ -162,7 +171,7 @@ class IsolatedSolve:
         finally:
             self.conn.close()
         self._reap()
-        return SolveOutcome(status, solve_time_s, routes, info, error)
+        return outcome
 
     def kill(self) -> SolveOutcome:
         """Kill the child's whole process group: the run is a timeout."""
@@ -181,7 +190,7 @@ class IsolatedSolve:
         self._process.join(timeout=5)
 
 
-def solve_isolated(problem: Problem, solver: str, settings: dict, time_limit_s: float, seed: int,
+def solve_isolated(problem: Problem, solver: str, settings: dict, stop: StoppingRule, seed: int,
                    grace_s: float = 5.0) -> SolveOutcome:
     """Blocking form (used by Dask workers): start, wait up to the limit plus grace, collect or kill.
 
@@ -190,11 +199,12 @@ def solve_isolated(problem: Problem, solver: str, settings: dict, time_limit_s: 
     imports the solver and loads its compiled kernels before the timed call, like the forked child.
     """
     if not multiprocessing.current_process().daemon:
-        run = IsolatedSolve(problem, solver, settings, time_limit_s, seed, grace_s)
+        run = IsolatedSolve(problem, solver, settings, stop, seed, grace_s)
         if run.conn.poll(max(0.0, run.deadline - time.monotonic())):
             return run.result()
         return run.kill()
-    job = pickle.dumps((problem, solver, settings, time_limit_s, seed, registry.TASK_SOLVERS))
+    time_limit_s = stop.limit_s
+    job = pickle.dumps((problem, solver, settings, stop, seed, registry.solvers.table()))
     child = subprocess.Popen([sys.executable, "-m", "mrtpp.harness.child"], stdin=subprocess.PIPE,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     try:
@@ -206,5 +216,4 @@ def solve_isolated(problem: Problem, solver: str, settings: dict, time_limit_s: 
     if child.returncode != 0 or not answer:
         tail = errors.decode(errors="replace").strip().splitlines()[-1:] or [f"exit code {child.returncode}"]
         return SolveOutcome("crashed", error=f"solver process died ({tail[0]})")
-    status, solve_time_s, routes, info, error = pickle.loads(answer)
-    return SolveOutcome(status, solve_time_s, routes, info, error)
+    return pickle.loads(answer)

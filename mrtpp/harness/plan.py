@@ -1,7 +1,8 @@
 """``mrtpp plan``: one problem, one task solver, timed as a benchmark run is timed, scored by the one evaluator.
 
 The solver is built with the settings the command line gives (checked against what its class declares,
-:func:`mrtpp.core.solver.declared`), warmed up untimed, and its ``solve`` timed by
+:func:`mrtpp.core.solver.declared`), warmed up untimed, and its ``solve``, under the stopping rule of
+``--time-limit`` and ``--budget``, timed by
 :func:`mrtpp.harness.isolation.timed_solve`, the function every benchmark child times with (the median of
 up to seven calls when one takes under 0.1 s). It runs in the calling process: the command has no store
 to protect and no grid to keep going, so a bad setting stays a one-line input error and a solver's
@@ -18,22 +19,27 @@ from mrtpp.core import registry
 from mrtpp.harness.isolation import timed_solve
 from mrtpp.core.bounds import lower_bound_m
 from mrtpp.core.errors import InputError
-from mrtpp.core.problem import Evaluation, Problem, Solution, evaluate, load_problem, solution_document
+from mrtpp.core.problem import Evaluation, Problem, Solution, evaluate, solution_document
+from mrtpp.sources.formats import read_instance
 from mrtpp.core.solver import declared
+from mrtpp.core.stopping import StoppingRule
 
 
 class SolveFailed(Exception):
     """The solver raised inside ``solve``: the message names the solver, the problem and the exception."""
 
 
-def plan_settings(cls, solver: str, compat: str | None, budget_s: float | None, time_limit_s: float) -> dict:
-    """The settings ``--compat`` and ``--budget`` give solver ``solver`` (class ``cls``), checked against its contract.
+def plan_settings(cls, solver: str, compat: str | None, budget_s: float | None,
+                  time_limit_s: float) -> tuple[dict, StoppingRule]:
+    """The settings ``--compat`` gives solver ``solver`` (class ``cls``) and the stopping rule of
+    ``--time-limit`` and ``--budget`` (no budget: the solver's own), checked against its contract.
 
     Raises
     ------
     InputError
         A compat mode other than ``default`` or ``reference``, or one the solver does not declare
-        (``compat_modes``); a budget for a solver that is not ``anytime``, or one not in (0, ``time_limit_s``).
+        (``compat_modes``); a budget for a solver that is not ``anytime``, or one not in (0, ``time_limit_s``);
+        a limit that is not a positive number of seconds.
     """
     settings = {}
     if compat is not None:
@@ -47,8 +53,7 @@ def plan_settings(cls, solver: str, compat: str | None, budget_s: float | None, 
             raise InputError(f"solver '{solver}' is not an anytime search; --budget applies to the min-max profiles")
         if not 0 < budget_s < time_limit_s:
             raise InputError(f"--budget {budget_s:g}: must be positive and below --time-limit {time_limit_s:g}")
-        settings["budget_s"] = budget_s
-    return settings
+    return settings, StoppingRule(time_limit_s, budget_s)
 
 
 @dataclass
@@ -84,7 +89,8 @@ class Planned:
 
 def plan_problem(problem_file: str | Path, solver: str, *, compat: str | None = None, time_limit_s: float = 600.0,
                  budget_s: float | None = None, seed: int = 0) -> Planned:
-    """Read the problem, build and warm up the solver, time its solve, evaluate the routes.
+    """Read the problem (a file of any registered format, :func:`mrtpp.sources.formats.read_instance`), build
+    and warm up the solver, time its solve, evaluate the routes.
 
     Raises
     ------
@@ -94,11 +100,12 @@ def plan_problem(problem_file: str | Path, solver: str, *, compat: str | None = 
         The solver raised inside ``solve``.
     """
     cls = registry.task_solver(solver)
-    problem = load_problem(problem_file)
-    instance = cls(**plan_settings(cls, solver, compat, budget_s, time_limit_s))
+    problem = read_instance(problem_file)
+    settings, stop = plan_settings(cls, solver, compat, budget_s, time_limit_s)
+    instance = cls(**settings)
     declared(instance, "warm_up")()
     try:
-        solve_time_s, solution = timed_solve(instance, problem, time_limit_s, seed)
+        solve_time_s, solution = timed_solve(instance, problem, stop, seed)
     except Exception as err:  # noqa: BLE001 - a solver failure is reported in one line, not a traceback
         raise SolveFailed(f"solver '{solver}' failed on {problem.name}: {type(err).__name__}: {err}") from err
     bound = lower_bound_m(problem)

@@ -60,8 +60,10 @@ import numpy as np
 from numba import njit, objmode, types
 
 from mrtpp.methods.auction_bids import choose, new_candidates, new_choosers, new_leader, refresh, take_choosers, update_leader
+from mrtpp.core.kernels import typed
 from mrtpp.core.problem import Problem, Solution
 from mrtpp.core.solver import COMPAT_MODES, OVER_LIMIT_FACTOR, CompatSettings, TaskSolverBase, check_compat, warm_up_problem
+from mrtpp.core.stopping import StoppingRule
 
 REVIEW_BID_GAP = 0.024  # a competitor within this bid of the winner is reviewed (LRCA [8])
 REFERENCE_OVER_LIMIT_BID = 0.001  # released code, only when D_max < 1000 m
@@ -83,7 +85,7 @@ _RUN_SIGNATURE = types.UniTuple(types.int64, 3)(types.FunctionType(BID_SIGNATURE
                                                  _I1, _F1, types.float64, types.float64, _ROUTES, _COUNTS)
 
 
-@njit(BID_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for BID_SIGNATURE when first run (run_auction)
 def memory_aware_bid(robot, task, route, n_route, route_length, C_rt, C_t, C_tr, max_distance, discount, unit):
     """Algorithm 2: the bid of ``robot`` for ``task`` from its remembered route length, O(1).
 
@@ -100,7 +102,7 @@ def memory_aware_bid(robot, task, route, n_route, route_length, C_rt, C_t, C_tr,
     return bid
 
 
-@njit(BID_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for BID_SIGNATURE when first run (run_auction)
 def reference_memory_aware_bid(robot, task, route, n_route, route_length, C_rt, C_t, C_tr, max_distance,
                                discount, unit):
     """The released bid: matrices and ``route_length`` in units, ``D_max`` used only below 1000 m."""
@@ -243,7 +245,7 @@ def _hand_over(top, partner, crossing, routes, n_route):
     return True
 
 
-@njit(_RUN_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for _RUN_SIGNATURE when first run (run_auction)
 def _run_default(bid, C_rt, C_t, C_tr, robot_xy, task_xy, max_tasks, max_distance, discount, unit, routes, n_route):
     """Auction rounds until every task is assigned or no robot can bid (default mode).
 
@@ -438,7 +440,7 @@ def _drop_candidate(robot, task, c):
     return 0 if was_first else 1
 
 
-@njit(_RUN_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for _RUN_SIGNATURE when first run (run_auction)
 def _run_reference(bid, C_rt, C_t, C_tr, robot_xy, task_xy, max_tasks, max_distance, discount, unit, routes,
                    n_route):
     """The released auction loop, step by step (``docs/reference-mode.md``, 'Auction: reference mode').
@@ -541,11 +543,11 @@ def run_auction(problem: Problem, default_bid: Callable[..., float], reference_b
         C_rt, C_t, C_tr = (_read_only(np.rint(m / unit * 1e5) / 1e5)  # units, rounded as released
                            for m in (problem.C_rt, problem.C_t, problem.C_tr))
         capacity = 2 * problem.n_tasks
-        run, bid = _run_reference, reference_bid
+        run, bid = typed(_run_reference, _RUN_SIGNATURE), typed(reference_bid, BID_SIGNATURE)
     else:
         C_rt, C_t, C_tr = problem.C_rt, problem.C_t, problem.C_tr
         capacity = int(min(problem.max_tasks.max(), problem.n_tasks))
-        run, bid = _run_default, default_bid
+        run, bid = typed(_run_default, _RUN_SIGNATURE), typed(default_bid, BID_SIGNATURE)
     routes = np.zeros((problem.n_robots, capacity), dtype=np.int64)
     n_route = np.zeros(problem.n_robots, dtype=np.int64)
     rounds, crossovers, last = run(bid, C_rt, C_t, C_tr, _read_only(problem.robots), _read_only(problem.tasks),
@@ -568,19 +570,20 @@ class AuctionSolver(TaskSolverBase):
     ----------
     compat : ``"default"`` (the method done right) or ``"reference"`` (the released code's routes).
 
-    The result is deterministic; ``time_limit`` and ``seed`` are accepted for the
+    The result is deterministic; ``stop`` and ``seed`` are accepted for the
     :class:`~mrtpp.core.solver.TaskSolver` protocol (a solve takes milliseconds).
     """
 
     name = "auction"
     compat_modes = COMPAT_MODES
+    roles = ("inflation-probe", "matrix-comparison")
     profiles = {"default": CompatSettings()}
 
     def __init__(self, compat: str = "default", **settings) -> None:
         super().__init__(compat=compat, **settings)  # any other setting is an unknown one
         self.compat = self.settings.compat
 
-    def solve(self, problem: Problem, *, time_limit: float = math.inf, seed: int = 0) -> Solution:
+    def solve(self, problem: Problem, *, stop: StoppingRule = StoppingRule(), seed: int = 0) -> Solution:
         """Assign and order every task; routes only (evaluate them with :func:`mrtpp.core.problem.evaluate`)."""
         return run_auction(problem, memory_aware_bid, reference_memory_aware_bid, self.compat)
 

@@ -52,16 +52,17 @@ matrices, as :func:`mrtpp.core.problem.evaluate` sums it.
 - **First members.** Randomised nearest-neighbour giant tours on ``C_t`` (each next task drawn among
   the ``NEAREST_CHOICES`` nearest unvisited), split and educated.
 - **Bound.** The search ends as soon as the best reaches :func:`mrtpp.core.bounds.search_bound_m`
-  (``stopped_by = "bound"``): on five of the literature's instances and on every Table I draw tried,
-  where ``auction-ls`` already ends at the farthest task's round trip (T500R50: 0.1 s, where 30
-  offspring take about 0.7 s).
+  (stopped by :attr:`~mrtpp.core.outcome.StopReason.LOWER_BOUND`): on five of the literature's
+  instances and on every Table I draw tried, where ``auction-ls`` already ends at the farthest task's
+  round trip (T500R50: 0.1 s, where 30 offspring take about 0.7 s).
 
 Stopping: by default after ``DEFAULT_GENERATIONS`` offspring, so a seed gives the same routes on any
-machine; ``budget_s`` alone searches until that budget is spent (the start included; anytime, not
-repeatable), and with both the first reached stops. The contract's usable share of ``time_limit`` caps
-every search. The clock is read before each education, and the search stops when the mean education
-time would carry it past the deadline; an education is not interrupted, so the budget can be missed by
-about one education (on the literature's sizes a few milliseconds).
+machine; a search budget (the stopping rule's) alone searches until that budget is spent (the start
+included; anytime, not repeatable), and with both the first reached stops. The usable share of the
+failure limit (:class:`mrtpp.core.stopping.StoppingRule`) caps every search. The clock is read before
+each education, and the search stops when the mean education time would carry it past the deadline;
+an education is not interrupted, so the budget can be missed by about one education (on the
+literature's sizes a few milliseconds).
 
 Measured on the twelve min-max mTSP instances of :mod:`mrtpp.sources.formats.literature` (2-core shared
 machine, load 4 to 5.8, seeds 0 to 2), as the gap of the largest route to the best published one:
@@ -94,8 +95,10 @@ from mrtpp.methods.local_search import (
     neighbour_lists,
     search_routes,
 )
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, Solution
-from mrtpp.core.solver import USABLE_FRACTION, TaskSolverBase, warm_up_problem
+from mrtpp.core.solver import TaskSolverBase, warm_up_problem
+from mrtpp.core.stopping import StoppingRule
 
 DEFAULT_GENERATIONS = 30
 """Offspring of a solve without a budget: 0.1 to 0.2 s on the 150-task literature instances (module docstring)."""
@@ -368,9 +371,8 @@ class AuctionHGSSettings:
 
     Attributes
     ----------
-    generations : offspring to make; ``None`` means ``DEFAULT_GENERATIONS`` without a budget and no limit
-        with one.
-    budget_s : search budget in seconds, the start included (``None``: the generations alone stop it).
+    generations : offspring to make; ``None`` means ``DEFAULT_GENERATIONS`` without a search budget (the
+        generations alone stop it) and no limit with one (the budget includes the start).
     population : members kept by a survivor selection (``mu``); ``None`` sizes it to the generations
         the search expects to make (module docstring).
     offspring : members added between two selections (``lambda``); ``None``: the population plus
@@ -383,7 +385,6 @@ class AuctionHGSSettings:
     """
 
     generations: int | None = None
-    budget_s: float | None = None
     population: int | None = None
     offspring: int | None = None
     elite: int = 4
@@ -400,7 +401,7 @@ class AuctionHGSSolver(TaskSolverBase):
     """
 
     name = "auction-hgs"
-    anytime = True  # ``budget_s`` extends the search; the default stops after its generations
+    anytime = True  # a search budget extends the search; the default stops after its generations
     profiles = {"default": AuctionHGSSettings()}
 
     def __init__(self, **settings) -> None:
@@ -413,32 +414,36 @@ class AuctionHGSSolver(TaskSolverBase):
         if s.generations is not None and (isinstance(s.generations, bool) or not isinstance(s.generations, int)
                                           or s.generations < 0):
             raise InputError(f"{self.name}: generations: expected a non-negative integer, got {s.generations!r}")
-        if s.budget_s is not None and (isinstance(s.budget_s, bool) or not isinstance(s.budget_s, (int, float))
-                                       or not s.budget_s > 0):
-            raise InputError(f"{self.name}: budget_s: expected a positive number of seconds, got {s.budget_s!r}")
 
-    def solve(self, problem: Problem, *, time_limit: float = math.inf, seed: int = 0) -> Solution:
-        """``auction-ls``, then the genetic search; routes only (evaluate them with :func:`mrtpp.core.problem.evaluate`)."""
-        begin_s = time.perf_counter()
+    def solve(self, problem: Problem, *, stop: StoppingRule = StoppingRule(), seed: int = 0) -> Solution:
+        """``auction-ls``, then the genetic search; routes only (evaluate them with
+        :func:`mrtpp.core.problem.evaluate`).
+
+        The search ends after its generations, at the bound, or at ``stop``'s deadline (its budget, the start
+        included, else the usable share of its limit); ``outcome.stopped_by`` says which.
+        """
+        deadline = stop.start()
         s = self.settings
-        stop_at_s = begin_s + min(USABLE_FRACTION * time_limit, math.inf if s.budget_s is None else s.budget_s)
         if s.generations is not None:
             generations = s.generations
         else:
-            generations = DEFAULT_GENERATIONS if s.budget_s is None else UNLIMITED
-        start = AuctionLSSolver(iterations=START_ROUNDS, budget_s=s.budget_s).solve(problem, time_limit=time_limit,
-                                                                                  seed=seed)
-        search = _Search(problem, s, seed, stop_at_s)
+            generations = DEFAULT_GENERATIONS if deadline.budget_s is None else UNLIMITED
+        start = AuctionLSSolver(iterations=START_ROUNDS).solve(problem, stop=stop, seed=seed)
+        search = _Search(problem, s, seed, deadline.stop_at)
         search.seed_with(start.routes)
         start_m = float(search.best.lengths.max())
-        done = search.run(generations, timed=s.generations is None and s.budget_s is not None)
+        done = search.run(generations, timed=s.generations is None and deadline.budget_s is not None)
         best = search.best
-        stopped_by = "bound" if search.optimal else "budget" if search.timed_out else "iterations"
+        if search.optimal:
+            stopped_by = StopReason.LOWER_BOUND
+        else:
+            stopped_by = deadline.reason if search.timed_out else StopReason.ITERATIONS
         info = {"start": "auction-ls", "start_largest_m": start_m, "generations": done,
                 "population": search.mu, "offspring": search.lam, "restarts": search.restarts,
                 "infeasible_offspring": search.infeasible, "best_improvements": search.improvements,
-                "search_bound_m": search.bound_m, "seed": seed, "stopped_by": stopped_by}
-        return Solution([best.routes[r, :best.n_route[r]].tolist() for r in range(problem.n_robots)], info)
+                "search_bound_m": search.bound_m, "seed": seed}
+        return Solution([best.routes[r, :best.n_route[r]].tolist() for r in range(problem.n_robots)], info,
+                        Outcome(stopped_by))
 
     def warm_up(self) -> None:
         """Load or compile the kernels of the start and of the search."""

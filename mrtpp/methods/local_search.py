@@ -23,9 +23,9 @@ the short routes of a large fleet costs most of the time and does not shorten th
 between a long route and a short one are still made).
 
 Stopping: by default after ``DEFAULT_ITERATIONS`` perturbations, so a seed gives the same routes on any
-machine; ``budget_s`` alone searches until that budget is spent (anytime, not repeatable), and with both
-the first reached stops. The contract's usable share of the failure limit ``time_limit``
-(:data:`mrtpp.core.solver.USABLE_FRACTION`, as the baselines' ``Deadline``) always caps the search.
+machine; a search budget (the stopping rule's) alone searches until that budget is spent (anytime, not
+repeatable), and with both the first reached stops. The usable share of the failure limit
+(:class:`mrtpp.core.stopping.StoppingRule`, as for every solver) always caps the search.
 """
 
 from __future__ import annotations
@@ -40,7 +40,9 @@ from numba import njit, objmode
 from mrtpp.methods.auction import AuctionSolver
 from mrtpp.core.errors import InputError
 from mrtpp.core.problem import Problem, Solution, evaluate
-from mrtpp.core.solver import USABLE_FRACTION, TaskSolverBase, warm_up_problem
+from mrtpp.core.outcome import Outcome, StopReason
+from mrtpp.core.solver import TaskSolverBase, warm_up_problem
+from mrtpp.core.stopping import StoppingRule
 
 DEFAULT_ITERATIONS = 100
 """Perturbation rounds of a default solve: a T500R50 solve stays within tens of milliseconds."""
@@ -607,14 +609,12 @@ class AuctionLSSettings:
 
     Attributes
     ----------
-    iterations : perturbation rounds; ``None`` means ``DEFAULT_ITERATIONS`` without a budget and no
-        round limit with one.
-    budget_s : search budget in seconds (``None``: the rounds alone stop the search, deterministically).
+    iterations : perturbation rounds; ``None`` means ``DEFAULT_ITERATIONS`` without a search budget (the
+        rounds alone stop the search, deterministically) and no round limit with one.
     neighbours : nearest tasks each task's moves between routes consider.
     """
 
     iterations: int | None = None
-    budget_s: float | None = None
     neighbours: int = NEIGHBOURS
 
 
@@ -626,33 +626,34 @@ class AuctionLSSolver(TaskSolverBase):
     """
 
     name = "auction-ls"
-    anytime = True  # ``budget_s`` extends the search; the default stops by rounds
+    anytime = True  # a search budget extends the search; the default stops by rounds
+    roles = ("improver",)
     profiles = {"default": AuctionLSSettings()}
 
     def __init__(self, **settings) -> None:
         super().__init__(**settings)
-        iterations, budget_s, neighbours = self.settings.iterations, self.settings.budget_s, self.settings.neighbours
+        iterations, neighbours = self.settings.iterations, self.settings.neighbours
         if iterations is not None and (isinstance(iterations, bool) or not isinstance(iterations, int)
                                        or iterations < 0):
             raise InputError(f"{self.name}: iterations: expected a non-negative integer, got {iterations!r}")
-        if budget_s is not None and not (isinstance(budget_s, (int, float)) and budget_s > 0):
-            raise InputError(f"{self.name}: budget_s: expected a positive number of seconds, got {budget_s!r}")
         if isinstance(neighbours, bool) or not isinstance(neighbours, int) or neighbours < 1:
             raise InputError(f"{self.name}: neighbours: expected a positive integer, got {neighbours!r}")
         self.iterations = iterations
-        self.budget_s = budget_s
         self.neighbours = neighbours
         self._auction = AuctionSolver()
 
-    def solve(self, problem: Problem, *, time_limit: float = math.inf, seed: int = 0) -> Solution:
-        """Auction, then the search; routes only (evaluate them with :func:`mrtpp.core.problem.evaluate`)."""
-        begin_s = time.perf_counter()
-        start = self._auction.solve(problem, time_limit=time_limit, seed=seed)
+    def solve(self, problem: Problem, *, stop: StoppingRule = StoppingRule(), seed: int = 0) -> Solution:
+        """Auction, then the search; routes only (evaluate them with :func:`mrtpp.core.problem.evaluate`).
+
+        The search ends after its rounds, or at ``stop``'s deadline (its budget, else the usable share of its
+        limit), whichever comes first (module docstring); ``outcome.stopped_by`` says which.
+        """
+        deadline = stop.start()
+        start = self._auction.solve(problem, stop=stop, seed=seed)
         if self.iterations is not None:
             rounds = self.iterations
         else:
-            rounds = DEFAULT_ITERATIONS if self.budget_s is None else UNLIMITED
-        search_s = min(USABLE_FRACTION * time_limit, math.inf if self.budget_s is None else self.budget_s)
+            rounds = DEFAULT_ITERATIONS if deadline.budget_s is None else UNLIMITED
         capacity = max(int(min(problem.max_tasks.max(), problem.n_tasks)), max(len(r) for r in start.routes))
         routes = np.zeros((problem.n_robots, capacity), dtype=np.int64)
         n_route = np.array([len(route) for route in start.routes], dtype=np.int64)
@@ -663,12 +664,12 @@ class AuctionLSSolver(TaskSolverBase):
                                                  min(NEAR_DEPOTS, problem.n_robots))
         done, moves, kept, improved, timed_out = search_routes(
             routes, n_route, joined_matrix(problem), near_task, near_depot, problem.max_tasks, problem.max_distance,
-            rounds, begin_s + search_s, seed % 2**32, START_FOCUS, FOCUS, NOISE)
+            rounds, deadline.stop_at, seed % 2**32, START_FOCUS, FOCUS, NOISE)
         info = {"start": "auction", "start_largest_m": evaluate(problem, start).max_distance_m,
                 "iterations": int(done), "moves_accepted": int(moves), "perturbations_kept": int(kept),
-                "best_improvements": int(improved), "seed": seed,
-                "stopped_by": "budget" if timed_out else "iterations"}
-        return Solution([routes[robot, :n_route[robot]].tolist() for robot in range(problem.n_robots)], info)
+                "best_improvements": int(improved), "seed": seed}
+        return Solution([routes[robot, :n_route[robot]].tolist() for robot in range(problem.n_robots)], info,
+                        Outcome(deadline.reason if timed_out else StopReason.ITERATIONS))
 
     def warm_up(self) -> None:
         """Load or compile the auction's kernels and the search's."""

@@ -38,18 +38,31 @@ def _workload_class():
     return Workload
 
 
+def _tree_api() -> tuple:
+    """What the workloads use, from the tree under test: its modules in one package (``mrtpp.core``,
+    ``mrtpp.sources``) or, in revisions before that layout, at the package root."""
+    from mrtpp.maps import load_map
+
+    try:
+        from mrtpp.core.problem import Problem, Solution, evaluate
+        from mrtpp.core.registry import task_solver
+        from mrtpp.sources.costs import build_cost_matrices
+        from mrtpp.sources.scenario import draw_instance
+    except ImportError:
+        from mrtpp.costs import build_cost_matrices
+        from mrtpp.problem import Problem, Solution, evaluate
+        from mrtpp.registry import task_solver
+        from mrtpp.scenario import draw_instance
+    return build_cost_matrices, load_map, Problem, Solution, evaluate, task_solver, draw_instance
+
+
 def _digest(values) -> str:
     return hashlib.sha256(json.dumps(values).encode()).hexdigest()[:16]
 
 
 def workloads() -> list:
     """Every large workload, in measuring order (each prepares its inputs lazily, in the tree under test)."""
-    from mrtpp.sources.costs import build_cost_matrices
-    from mrtpp.maps import load_map
-    from mrtpp.core.problem import Problem, Solution, evaluate
-    from mrtpp.core.registry import task_solver
-    from mrtpp.sources.scenario import draw_instance
-
+    build_cost_matrices, load_map, Problem, Solution, evaluate, task_solver, draw_instance = _tree_api()
     Workload = _workload_class()
     pmap = load_map("large")
     state: dict = {}
@@ -82,7 +95,7 @@ def workloads() -> list:
         key = solver.replace("-", "_")
 
         def solve_once():
-            return task_solver(solver)().solve(problem_for(spec), time_limit=600.0, seed=0)
+            return task_solver(solver)().solve(problem_for(spec))  # the defaults: no limit, seed 0, in every tree
 
         def quality():
             routes = [list(map(int, route)) for route in solve_once().routes]

@@ -88,6 +88,7 @@ def workloads() -> list[Workload]:
     from mrtpp.methods.ovs import OVSPlanner
     from mrtpp.core.problem import Problem, Solution, evaluate
     from mrtpp.core.registry import task_solver
+    from mrtpp.core.stopping import StoppingRule
     from mrtpp.sources.scenario import draw_instance
 
     pmap = load_map("large")
@@ -127,7 +128,7 @@ def workloads() -> list[Workload]:
         key = solver.replace("-", "_")
 
         def solve_once():
-            return task_solver(solver)().solve(problem_for(spec), time_limit=600.0, seed=0)
+            return task_solver(solver)().solve(problem_for(spec), stop=StoppingRule(600.0), seed=0)
 
         def run():
             for _ in range(SOLVES_PER_SAMPLE[solver, spec]):
@@ -144,7 +145,7 @@ def workloads() -> list[Workload]:
     def harness_run():
         """``HARNESS_RUNS`` auction solves of T200R20 through the benchmark harness, one worker."""
         problem = problem_for("T200R20")
-        config = BenchConfig(name="perf", groups=(Group("", ("T200R20",)),),
+        config = BenchConfig(name="perf", groups=(Group.of("", instances=["T200R20"]),),
                              solvers=(SolverEntry("auction", "auction"),), trials=HARNESS_RUNS)
         jobs = [Job(group="", instance="T200R20", trial=trial, seed=PERF_SEED, solver_seed=trial,
                     entry=config.solvers[0], settings={}, config_hash="perf", problem=problem, matrix_time_s=0.0,

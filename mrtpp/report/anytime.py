@@ -20,14 +20,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from mrtpp.report.plots import solver_colours  # noqa: E402
+from mrtpp.report.figures import new_figure, save_png
+from mrtpp.report.plots import solver_colours
 
 ANYTIME_COLUMNS = ["instance", "solver", "budget_s", "runs", "not_ok", "time_s_median", "largest_m_median",
                    "largest_m_min", "largest_m_max", "lb_m", "gap_pct_median", "gap_pct_min", "gap_pct_max",
@@ -109,7 +106,8 @@ def anytime_figure(table: pd.DataFrame, order: list[str] | None = None) -> Figur
     colours = solver_colours(sorted(table["solver"].unique()))
     columns = min(len(instances), 4) or 1
     rows_n = max(1, math.ceil(len(instances) / columns))
-    fig, axes = plt.subplots(rows_n, columns, figsize=(4.2 * columns, 3.6 * rows_n + 0.8), squeeze=False)
+    fig = new_figure(figsize=(4.2 * columns, 3.6 * rows_n + 0.8))
+    axes = fig.subplots(rows_n, columns, squeeze=False)
     budgets = sorted(table["budget_s"].dropna().unique())
     handles = {}
     for ax, instance in zip(axes.flat, instances):
@@ -172,7 +170,5 @@ def write_anytime(results_dir: str | Path, solves: list[dict], provenance: dict,
             f"![quality against time]({png.name})\n", "## Every instance, solver and budget\n",
             anytime_markdown(table)]
     md.write_text("\n".join(text))
-    fig = anytime_figure(table, list(dict.fromkeys(r["instance"] for r in solves)))
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    save_png(anytime_figure(table, list(dict.fromkeys(r["instance"] for r in solves))), png, dpi=120)
     return [csv, md, png]

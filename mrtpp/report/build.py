@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections import Counter
 from pathlib import Path
 
-from mrtpp.core import registry
-from mrtpp.harness.config import BenchConfig, config_from_dict, grid_rows  # grid_rows is the grid's
+from mrtpp.harness.config import BenchConfig, RunKey, config_from_dict, grid_rows  # grid_rows is the grid's
+from mrtpp.harness.routes import RoutePicture, picture_run
 from mrtpp.store.results import ResultsStore
 from mrtpp.store.best_known import (BestKnown, Published, attribution_line, load_best_known, merge, offer_to_registry,
                               reference_lengths, registry_path, registry_published)
@@ -16,8 +16,7 @@ from mrtpp.maps import load_map
 from mrtpp.report.plots import plot_groups, plot_routes, plot_tradeoff
 from mrtpp.report.published import write_vs_published
 from mrtpp.report.spread import write_spread
-from mrtpp.sources.families import PAPER_FAMILY, draw_family
-from mrtpp.sources.scenario import draw_instance
+from mrtpp.sources.base import declared
 from mrtpp.report.tables import summarise, write_tables
 from mrtpp.report.vs_paper import write_table1_vs_paper
 
@@ -55,10 +54,12 @@ def best_known_attribution(rows: list[dict], best_known: dict[str, BestKnown]) -
 def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: str | Path,
                  best_known_m: dict[str, float] | None = None,
                  best_known: dict[str, BestKnown] | None = None,
-                 published: dict[str, Published] | None = None) -> list[Path]:
+                 published: dict[str, Published] | None = None, notes: list[str] | None = None) -> list[Path]:
     """Write ``<name>.csv``, ``<name>.md`` and ``<name>.png`` under ``results_dir``; return the paths.
 
-    Also ``<name>-tradeoff.png`` (time against largest route), ``<name>-routes.png`` and, for a grid with
+    Also ``<name>-tradeoff.png`` (time against largest route), ``<name>-routes.png`` (from the route picture
+    stored in ``<results_dir>/runs.sqlite``, :func:`plot_instance_routes`; ``notes`` gets one line when
+    there is none) and, for a grid with
     any of Table I's instances, ``<name>-vs-paper.csv`` and ``.md`` (:mod:`mrtpp.report.vs_paper`); for a
     grid over instance families, ``<name>-spread.csv`` and ``.md`` (:mod:`mrtpp.report.spread`). Every
     file name is :func:`mrtpp.core.files.output_path` of ``name``.
@@ -83,44 +84,49 @@ def build_report(name: str, config: BenchConfig, rows: list[dict], results_dir: 
         written.append(plot_groups(table, output_path(results_dir, name, ".png"), name))
         written.append(plot_tradeoff(table, output_path(results_dir, name, "-tradeoff.png"), name))
         written += write_table1_vs_paper(table, results_dir, name)
-        if any(group.family != PAPER_FAMILY for group in config.groups):
+        if any(declared(source, "spread_report") for group in config.groups for source in group.sources):
             written += write_spread(table, results_dir, name)
         order = [instance for names in config.group_instances().values() for instance in names]
         written += write_vs_published(mine, published or {}, results_dir, name,
                                       [entry.label for entry in config.solvers], list(dict.fromkeys(order)))
-        picture = plot_instance_routes(config, mine, output_path(results_dir, name, "-routes.png"))
+        picture = plot_instance_routes(config, mine, output_path(results_dir, name, "-routes.png"), results_dir, notes)
         if picture is not None:
             written.append(picture)
     return written
 
 
-def plot_instance_routes(config: BenchConfig, rows: list[dict], out_png: Path, solver: str = "auction") -> Path | None:
-    """Fig. 4 style picture of the first stored trial of the grid's first drawn instance (of the first
-    group drawn from another family than the paper's, when there is one).
+def plot_instance_routes(config: BenchConfig, rows: list[dict], out_png: Path, results_dir: str | Path,
+                         notes: list[str] | None = None) -> Path | None:
+    """Fig. 4 style picture of the run :func:`mrtpp.harness.routes.picture_run` chooses among ``rows``.
 
-    Shows ``solver``'s routes (or the first solver with routes), each leg replanned with the grid's
-    planner; the instance is redrawn from the stored seed.
+    Drawn from stored data only: the run's routes, and its depots, tasks and leg paths as the store of
+    ``results_dir`` holds them (:mod:`mrtpp.store.pictures`); nothing is drawn or planned anew. ``None``
+    when the grid has no run to show, or when the store holds no picture of it: then one line saying so
+    goes to ``notes``.
     """
-    drawn = [group for group in config.groups if group.instances]  # random draws, a family's first
-    group = next((g for g in drawn if g.family != PAPER_FAMILY), drawn[0] if drawn else None)
-    if group is None:
+    run = picture_run(config, rows)
+    if run is None:
         return None
-    spec = group.instances[0]
-    first = group.instance_name(spec)
-    candidates = [r for r in rows if r["instance"] == first and r["routes"]]
-    if not candidates:
+    picture = stored_route_picture(results_dir, run.key)
+    if picture is None:
+        if notes is not None:
+            notes.append(f"{out_png.name} not drawn: the store holds no paths of its run ({run.key.instance} trial "
+                         f"{run.key.trial}, {run.key.solver}); `mrtpp store upgrade --results {results_dir}` plans "
+                         "them")
         return None
-    chosen = min(candidates, key=lambda r: (r["solver"] != solver, r["trial"]))
-    pmap = load_map(config.map)
-    if group.family == PAPER_FAMILY:
-        instance = draw_instance(pmap, spec, chosen["seed"], robot_radius_m=config.robot_radius_m)
-    else:
-        instance = draw_family(pmap, group.family, spec, chosen["seed"], robot_radius_m=config.robot_radius_m,
-                               max_tasks=config.max_tasks, max_distance_m=config.max_distance_m).instance
-    planner = registry.path_planner(config.planner)(pmap, robot_radius_m=config.robot_radius_m)
-    title = (f"{first} trial {chosen['trial']}: {chosen['solver']}, largest route "
+    chosen = run.row
+    title = (f"{chosen['instance']} trial {chosen['trial']}: {chosen['solver']}, largest route "
              f"{chosen['max_distance_m'] / 1000:.2f} km ({chosen['status']})")
-    return plot_routes(pmap, instance.robots, instance.tasks, chosen["routes"], planner, out_png, title)
+    return plot_routes(load_map(config.map), picture.robots, picture.tasks, chosen["routes"], picture.legs, out_png,
+                       title)
+
+
+def stored_route_picture(results_dir: str | Path, key: RunKey) -> RoutePicture | None:
+    """The route picture of run ``key`` in ``<results_dir>/runs.sqlite``; ``None`` without one (or a store)."""
+    if not (Path(results_dir) / "runs.sqlite").exists():
+        return None
+    with ResultsStore(results_dir) as store:
+        return store.route_picture(key)
 
 
 def read_store(results_dir: str | Path, hint: str = "") -> tuple[dict[str, dict], list[dict], dict[str, BestKnown]]:
@@ -155,11 +161,14 @@ def report_store(results_dir: str | Path, best_known_file: str | Path | None = N
 
 def rebuild_grid(name: str, data: dict, rows: list[dict], results_dir: str | Path,
                  best_known: dict[str, BestKnown], published: dict[str, Published] | None = None) -> str:
-    """Rebuild stored grid ``name`` (stored config ``data``) with :func:`build_report`; one line on what it wrote."""
+    """Rebuild stored grid ``name`` (stored config ``data``) with :func:`build_report`; one line on what it
+    wrote, then one per picture it could not draw from the store."""
     config = config_from_dict(data)
-    written = build_report(name, config, rows, results_dir, best_known=best_known, published=published)
-    return (f"{name}: {len(grid_rows(config, rows))} runs; map {config.map}, {config.planner}, limit "
+    notes: list[str] = []
+    written = build_report(name, config, rows, results_dir, best_known=best_known, published=published, notes=notes)
+    line = (f"{name}: {len(grid_rows(config, rows))} runs; map {config.map}, {config.planner}, limit "
             f"{config.time_limit_s:g} s, budget {config.budget_s:g} s -> " + ", ".join(str(p) for p in written))
+    return "\n".join([line, *(f"{name}: {note}" for note in notes)])
 
 
 def attribution_lines(best_known_file: str | Path | None = None, results_dir: str | Path | None = None) -> list[str]:

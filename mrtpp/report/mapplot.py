@@ -9,23 +9,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+from matplotlib.axes import Axes
+from matplotlib.patches import Polygon as PolygonPatch, Rectangle
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.patches import Polygon as PolygonPatch, Rectangle  # noqa: E402
-
-from mrtpp.core.errors import InputError  # noqa: E402
-from mrtpp.maps import (  # noqa: E402
+from mrtpp.core.errors import InputError
+from mrtpp.maps import (
     ROBOT_RADIUS_M,
     PolygonMap,
     builtin_map_names,
     covered_fraction,
     load_map,
 )
-from mrtpp.planning.collision import CollisionModel  # noqa: E402
+from mrtpp.planning.collision import CollisionModel
+from mrtpp.report.figures import new_figure, save_png
 
 _OBSTACLE = "#4d4d4d"
 _COLLISION = "#c9c9c9"
@@ -77,7 +73,8 @@ def write_map_png(map_spec: str, out_png: str | Path, robot_radius_m: float | No
     """
     pmap = load_map(map_spec)
     radius_m = robot_radius_m if robot_radius_m is not None else ROBOT_RADIUS_M.get(map_spec, 2.5)
-    fig, ax = plt.subplots(figsize=(9, 6))
+    fig = new_figure(figsize=(9, 6))
+    ax = fig.subplots()
     plot_map(pmap, ax, robot_radius_m=radius_m)
     ax.set_title(_title(pmap.name, pmap))
     key = [PolygonPatch([[0, 0]], facecolor=_OBSTACLE, label="obstacle"),
@@ -86,11 +83,7 @@ def write_map_png(map_spec: str, out_png: str | Path, robot_radius_m: float | No
     if pmap.depot_area is not None:
         key.append(Rectangle((0, 0), 0, 0, fill=False, edgecolor=_DEPOT_AREA, linestyle="--", label="depot area"))
     ax.legend(handles=key, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=len(key), frameon=False)
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_png, dpi=150, bbox_inches="tight")
-    plt.close(fig)
-    return out_png
+    return save_png(fig, out_png, dpi=150, bbox_inches="tight")
 
 
 def _title(label: str, pmap: PolygonMap) -> str:
@@ -125,14 +118,11 @@ def write_maps_figure(out_png: str | Path, paper_dir: str | Path | None = None) 
                              f"give the folder holding paper-{{large,medium,small}}-map.json)")
         rows.append([(f"paper {name}", load_map(f), ROBOT_RADIUS_M[name]) for name, f in zip(names, files)])
     rows.append([(f"mrtpp {name}", load_map(name), ROBOT_RADIUS_M[name]) for name in names])
-    fig, axes = plt.subplots(len(rows), len(names), figsize=(6 * len(names), 4.6 * len(rows)), squeeze=False)
+    fig = new_figure(figsize=(6 * len(names), 4.6 * len(rows)))
+    axes = fig.subplots(len(rows), len(names), squeeze=False)
     for row, ax_row in zip(rows, axes):
         for (label, pmap, radius), ax in zip(row, ax_row):
             plot_map(pmap, ax, robot_radius_m=radius)
             ax.set_title(f"{_title(label, pmap)}\n(robot radius {radius:g} m)", fontsize=10)
     fig.tight_layout()
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_png, dpi=130)
-    plt.close(fig)
-    return out_png
+    return save_png(fig, out_png, dpi=130)

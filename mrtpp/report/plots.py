@@ -17,18 +17,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib import colormaps
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.transforms import Bbox
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from mrtpp.sources.scenario import is_spec, spec_size  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.transforms import Bbox  # noqa: E402
+from mrtpp.report.figures import new_figure, save_png
+from mrtpp.sources.scenario import is_spec, spec_size
 
 OK, FAILED, INFEASIBLE = "ok", "failed", "infeasible"
 """States of a summary row: every run answered feasibly; a run timed out or crashed; a run infeasible."""
@@ -46,7 +44,7 @@ MARGIN = 0.08
 
 def solver_colours(solvers: list[str]) -> dict[str, tuple]:
     """One colour per solver, in order, the same in every plot of a table (distinct up to 20 solvers)."""
-    palette = plt.get_cmap("tab10" if len(solvers) <= 10 else "tab20").colors
+    palette = colormaps["tab10" if len(solvers) <= 10 else "tab20"].colors
     return {name: palette[k % len(palette)] for k, name in enumerate(solvers)}
 
 
@@ -211,7 +209,7 @@ def groups_figure(table: pd.DataFrame, title: str = "") -> Figure:
     failing = table[run_state(table) != OK]
     strip_rows = [max(failing.loc[failing["group"] == group, "solver"].nunique(), 1) for group in groups]
     band_rows = [max(strip_rows[start:start + columns]) for start in range(0, len(groups), columns)]
-    fig = plt.figure(figsize=(columns * panel_in + 2.5, sum(7.0 + 0.45 * n for n in band_rows)),
+    fig = new_figure(figsize=(columns * panel_in + 2.5, sum(7.0 + 0.45 * n for n in band_rows)),
                      layout="constrained")
     grid = fig.add_gridspec(3 * len(band_rows), columns,
                             height_ratios=[r for n in band_rows for r in (5, STRIP_ROW_HEIGHT * n, 5)])
@@ -275,17 +273,9 @@ def _log_error(mean: pd.Series, std: pd.Series) -> np.ndarray:
     return np.vstack([np.minimum(std, 0.9 * mean), std])
 
 
-def _save(fig: Figure, out_png: str | Path, dpi: int = 120) -> Path:
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_png, dpi=dpi)
-    plt.close(fig)
-    return out_png
-
-
 def plot_groups(table: pd.DataFrame, out_png: str | Path, title: str = "") -> Path:
     """Write :func:`groups_figure` of ``table`` (titled with the grid name ``title``) to ``out_png``."""
-    return _save(groups_figure(table, title), out_png)
+    return save_png(groups_figure(table, title), out_png, dpi=120)
 
 
 def tradeoff_instances(table: pd.DataFrame) -> list[tuple[str, str]]:
@@ -335,7 +325,7 @@ def tradeoff_figure(table: pd.DataFrame, title: str = "", picks: list[tuple[str,
     colours = solver_colours(list(dict.fromkeys(table["solver"])))
     columns = min(len(picks), 2)
     rows = math.ceil(len(picks) / columns)
-    fig = plt.figure(figsize=(6.0 * columns + 2.5, 5.0 * rows), layout="constrained")
+    fig = new_figure(figsize=(6.0 * columns + 2.5, 5.0 * rows), layout="constrained")
     grid = fig.add_gridspec(2 * rows, columns, height_ratios=[1.4, 5] * rows)
     states, labels = set(), []
     for k, (group, instance) in enumerate(picks):
@@ -363,30 +353,30 @@ def tradeoff_figure(table: pd.DataFrame, title: str = "", picks: list[tuple[str,
 def plot_tradeoff(table: pd.DataFrame, out_png: str | Path, title: str = "",
                   picks: list[tuple[str, str]] | None = None) -> Path:
     """Write :func:`tradeoff_figure` of ``table`` (titled with the grid name ``title``) to ``out_png``."""
-    return _save(tradeoff_figure(table, title, picks), out_png)
+    return save_png(tradeoff_figure(table, title, picks), out_png, dpi=120)
 
 
-def plot_routes(pmap, robots: np.ndarray, tasks: np.ndarray, routes: list[list[int]], planner,
-                out_png: str | Path, title: str = "") -> Path:
+def plot_routes(pmap, robots: np.ndarray, tasks: np.ndarray, routes: list[list[int]], legs, out_png: str | Path,
+                title: str = "") -> Path:
     """Fig. 4 style: obstacles, depots as triangles, tasks coloured by robot, each route along its paths.
 
-    ``planner`` is a :class:`mrtpp.planning.base.PathPlanner`; every leg is replanned with it.
+    ``robots`` (R, 2) and ``tasks`` (T, 2) are the depots and the tasks in metres; ``legs[r]`` holds route
+    ``r``'s legs, depot to depot, each a (k, 2) array of waypoints in metres, as they were planned
+    (:class:`mrtpp.harness.routes.RoutePicture`).
     """
     from mrtpp.report.mapplot import plot_map
 
-    fig, ax = plt.subplots(figsize=(11, 7))
+    fig = new_figure(figsize=(11, 7))
+    ax = fig.subplots()
     plot_map(pmap, ax)
-    colours = plt.get_cmap("tab20")(np.linspace(0, 1, max(len(routes), 1)))
+    colours = colormaps["tab20"](np.linspace(0, 1, max(len(routes), 1)))
     for robot, route in enumerate(routes):
         colour = colours[robot % len(colours)]
-        stops = [robots[robot]] + [tasks[j] for j in route] + [robots[robot]]
-        for a, b in zip(stops[:-1], stops[1:]):
-            path = planner.plan(a, b)
-            points = path.points if path is not None else np.array([a, b])
+        for points in legs[robot]:
             ax.plot(points[:, 0], points[:, 1], color=colour, linewidth=0.9)
         if route:
             ax.scatter(tasks[route, 0], tasks[route, 1], color=colour, s=14, zorder=3)
         ax.scatter(*robots[robot], marker="^", color=colour, edgecolor="k", s=40, zorder=4)
     ax.set_title(title)
     fig.tight_layout()
-    return _save(fig, out_png, dpi=130)
+    return save_png(fig, out_png, dpi=130)

@@ -13,15 +13,12 @@ from __future__ import annotations
 
 import math
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from mrtpp.experiments.scaling import COMPARE_SOLVERS, growth_exponent  # noqa: E402
+from mrtpp.experiments.scaling import growth_exponent
+from mrtpp.report.figures import new_figure, save_png
 
 SIZE_COLUMNS = ["ovs_build_s", "exact_build_s", "ovs_build_peak_rss_mb", "exact_build_peak_rss_mb", "problem_time_s",
                 "problem_peak_rss_mb"]
@@ -112,6 +109,16 @@ def comparison_table(solves: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=columns).sort_values(["tasks", "robots", "solver"]).reset_index(drop=True)
 
 
+def compared_solvers(solves: list[dict], table1_solves: list[dict]) -> set[str]:
+    """The solvers of the OVS-vs-exact comparison, as the records show them: every solver of the Table I
+    comparison, and every one solved on both matrices of one size."""
+    matrices: dict[tuple[str, str], set[str]] = {}
+    for r in solves:
+        matrices.setdefault((r["instance"], r["solver"]), set()).add(r["matrices"])
+    return {r["solver"] for r in table1_solves} | {solver for (_, solver), used in matrices.items()
+                                                  if used >= {"ovs", "exact"}}
+
+
 def exponents(table: pd.DataFrame) -> dict[str, float]:
     """Fitted growth exponent of each solver's solve time over its ``ok`` sizes."""
     found = {}
@@ -141,7 +148,7 @@ def budgeted_solvers(solvers, budget_s: float | None) -> dict[str, float]:
     if budget_s is None:
         return {}
     return {name: budget_s for name in solvers
-            if name in registry.TASK_SOLVERS and declared(registry.task_solver(name), "anytime")}
+            if name in registry.solvers and declared(registry.task_solver(name), "anytime")}
 
 
 def scaling_figure(table: pd.DataFrame, builds: pd.DataFrame, title: str = "",
@@ -152,7 +159,8 @@ def scaling_figure(table: pd.DataFrame, builds: pd.DataFrame, title: str = "",
     budget until the set-up outgrows it, so a fitted exponent would say nothing about the method.
     """
     budgets = budgets or {}
-    fig, ax = plt.subplots(figsize=(8, 5.5))
+    fig = new_figure(figsize=(8, 5.5))
+    ax = fig.subplots()
     slopes = exponents(table)
     failures_at: dict[float, int] = {}  # failures drawn so far at each size: each is named, stacked below the last
     for solver, part in table.groupby("solver", sort=False):
@@ -227,8 +235,7 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
     table.to_csv(results_dir / "scaling.csv", index=False)
     fig = scaling_figure(table, builds, budgets=budgeted_solvers(table["solver"].unique(),
                                                                  provenance.get("budget_s")))
-    fig.savefig(results_dir / "scaling.png", dpi=150)
-    plt.close(fig)
+    save_png(fig, results_dir / "scaling.png", dpi=150)
     comparison.to_csv(results_dir / "matrices-ovs-vs-exact.csv", index=False)
     written += [results_dir / "scaling.csv", results_dir / "scaling.png", results_dir / "matrices-ovs-vs-exact.csv"]
     machine = provenance.get("machine", {})
@@ -275,6 +282,7 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
         "![scaling](scaling.png)",
     ])
     (results_dir / "scaling.md").write_text(text + "\n")
+    compared = compared_solvers(solves, table1_solves)
     compare_text = "\n\n".join([
         "# OVS or exact matrices: what OVS's longer paths cost the task plan", origin, *notes,
         "Each solver planned on the OVS matrices and on the exact (visibility-graph) matrices of the same draw; "
@@ -285,7 +293,7 @@ def write_scaling(results_dir, records: list[dict], solves: list[dict], table1_s
         "Pairs left out because one of the two runs has no answer: " + ("; ".join(
             f"{r['instance']} {r['solver']} on {r['matrices']} ({_note(r)})"
             for r in table1_solves + solves
-            if r["status"] not in ("ok", "infeasible", "skipped") and r["solver"] in COMPARE_SOLVERS) or "none") + ".",
+            if r["status"] not in ("ok", "infeasible", "skipped") and r["solver"] in compared) or "none") + ".",
     ])
     (results_dir / "matrices-ovs-vs-exact.md").write_text(compare_text + "\n")
     written += [results_dir / "scaling.md", results_dir / "matrices-ovs-vs-exact.md"]

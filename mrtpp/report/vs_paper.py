@@ -31,14 +31,26 @@ from mrtpp.sources.paper_figures import PAPER_DIR  # the paper's data folder, fo
 from mrtpp.core.files import output_path
 from mrtpp.sources.scenario import spec_size
 
-PROPOSED = paper_figures.proposed_solver()
-"""Our name of the paper's proposed method (Table I's "Proposed")."""
+_proposed = paper_figures.proposed_solver
+"""Our name of the paper's proposed method (Table I's "Proposed"), read on first use."""
 
-PAPER_SOLVERS = paper_figures.table1_solvers()
-"""Table I's methods under our names; the claims compare among these only."""
 
-PAPER_PLANNERS = paper_figures.fig3_planners()
-"""Fig. 3's planners under our names."""
+def _lrca() -> str:
+    """Our name of LRCA, which the claims set the proposed method beside (``facts.toml``)."""
+    return paper_figures.claim_solver("lrca")
+
+_PAPER_NAMES = {"PROPOSED": paper_figures.proposed_solver, "PAPER_SOLVERS": paper_figures.table1_solvers,
+                "PAPER_PLANNERS": paper_figures.fig3_planners}
+"""The names this module offers its callers for what the paper's data files say, each read when first asked
+for (not when the module is imported): our name of the proposed method (Table I's "Proposed"), Table I's
+methods and Fig. 3's planners under our names."""
+
+
+def __getattr__(name: str):
+    """``PROPOSED``, ``PAPER_SOLVERS`` or ``PAPER_PLANNERS`` (:data:`_PAPER_NAMES`), read when asked for."""
+    if name in _PAPER_NAMES:
+        return _PAPER_NAMES[name]()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 GRID_PLANNERS = ("astar", "jps", "neural-astar")
 """The Fig. 3 planners that search a grid (the paper's resolutions 0.25 / 0.5 / 5 m)."""
@@ -202,11 +214,11 @@ def _fastest(table: pd.DataFrame) -> list[tuple[str, str, float, float]]:
     """
     found = []
     for instance, part in _instances(table):
-        part = part[part.index.isin(PAPER_SOLVERS)]
-        if PROPOSED in part.index:
-            own = part.loc[PROPOSED, "time_s_mean"]
+        part = part[part.index.isin(paper_figures.table1_solvers())]
+        if _proposed() in part.index:
+            own = part.loc[_proposed(), "time_s_mean"]
             best = part["time_s_mean"].idxmin()
-            found.append((instance, PROPOSED if own <= part.loc[best, "time_s_mean"] else best,
+            found.append((instance, _proposed() if own <= part.loc[best, "time_s_mean"] else best,
                           part.loc[best, "time_s_mean"], own))
     return found
 
@@ -216,11 +228,11 @@ def _claim_fastest(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
                  "majority of instances\").")
     found = _fastest(table)
     if not found:
-        return Claim(statement, None, f"`{PROPOSED}` not in this run.")
+        return Claim(statement, None, f"`{_proposed()}` not in this run.")
     others = [f"{instance}: `{name}` {_seconds(best)} against {_seconds(own)}"
-              for instance, name, best, own in found if name != PROPOSED]
+              for instance, name, best, own in found if name != _proposed()]
     in_paper = _fastest(paper[paper["instance"].isin(table["instance"])])
-    paper_wins = sum(name == PROPOSED for _, name, _, _ in in_paper)
+    paper_wins = sum(name == _proposed() for _, name, _, _ in in_paper)
     evidence = (f"Fastest of the paper's methods on {len(found) - len(others)} of {len(found)} instances"
                 + (f"; not on {_listed(others)}" if others else "")
                 + f". Paper, same instances: fastest on {paper_wins} of {len(in_paper)}.")
@@ -239,26 +251,26 @@ def _claim_least_route(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
                  "feasible.")
     checked, misses = 0, []
     for instance, part in _instances(table):
-        if PROPOSED not in part.index:
+        if _proposed() not in part.index:
             continue
         checked += 1
-        own = part.loc[PROPOSED]
-        clean = _clean(part[part.index.isin(PAPER_SOLVERS)])
-        if PROPOSED not in clean.index:
-            misses.append(f"{instance}: `{PROPOSED}` had {_failures(own)} failed and {int(own.infeasible)} "
+        own = part.loc[_proposed()]
+        clean = _clean(part[part.index.isin(paper_figures.table1_solvers())])
+        if _proposed() not in clean.index:
+            misses.append(f"{instance}: `{_proposed()}` had {_failures(own)} failed and {int(own.infeasible)} "
                           f"infeasible runs")
             continue
-        others = clean.drop(index=PROPOSED)
+        others = clean.drop(index=_proposed())
         if others.empty:
             continue
-        std = paper.loc[(paper["instance"] == instance) & (paper["solver"] == PROPOSED), "dist_km_std"]
+        std = paper.loc[(paper["instance"] == instance) & (paper["solver"] == _proposed()), "dist_km_std"]
         tolerance_km = float(std.max()) if not std.empty else 0.0
         best = others["dist_km_mean"].idxmin()
         if own.dist_km_mean > others.loc[best, "dist_km_mean"] + tolerance_km:
             misses.append(f"{instance}: `{best}` {others.loc[best, 'dist_km_mean']:.2f} km against "
                           f"{own.dist_km_mean:.2f} km (paper std {tolerance_km:.2f})")
     if not checked:
-        return Claim(statement, None, f"`{PROPOSED}` not in this run.")
+        return Claim(statement, None, f"`{_proposed()}` not in this run.")
     evidence = (f"Least (within the paper's std) on {checked - len(misses)} of {checked} instances"
                 + (f"; not on {_listed(misses)}." if misses else "."))
     return Claim(statement, not misses, evidence)
@@ -268,8 +280,8 @@ def _speedups(table: pd.DataFrame) -> dict[str, float]:
     """LRCA's mean time over the proposed method's, per instance that has both."""
     ratios = {}
     for instance, part in _instances(table):
-        if {"lrca", PROPOSED} <= set(part.index) and part.loc[PROPOSED, "time_s_mean"] > 0:
-            ratios[instance] = part.loc["lrca", "time_s_mean"] / part.loc[PROPOSED, "time_s_mean"]
+        if {_lrca(), _proposed()} <= set(part.index) and part.loc[_proposed(), "time_s_mean"] > 0:
+            ratios[instance] = part.loc[_lrca(), "time_s_mean"] / part.loc[_proposed(), "time_s_mean"]
     return ratios
 
 
@@ -278,18 +290,19 @@ def _claim_twofold(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
                  f"twofold\"; read as a time ratio of at least {NEARLY_TWOFOLD:g}).")
     ours, theirs = _speedups(table).get("T500R50"), _speedups(paper).get("T500R50")
     if ours is None:
-        return Claim(statement, None, "T500R50 with both `lrca` and `auction` not in this run.")
+        return Claim(statement, None, f"T500R50 with both `{_lrca()}` and `{_proposed()}` not in this run.")
     return Claim(statement, ours >= NEARLY_TWOFOLD,
                  f"LRCA / proposed time: {ours:.2f} (paper: {theirs:.2f}).")
 
 
 def _claim_cbba_times_out(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
+    cbba = paper_figures.claim_solver("cbba")
     statement = (f"CBBA hits the time limit on the paper's instances (Table I: "
-                 f"{_span(paper.loc[paper['solver'] == 'cbba', 'time_s_mean'])}, "
+                 f"{_span(paper.loc[paper['solver'] == cbba, 'time_s_mean'])}, "
                  "\"fails to complete the task planning within 600 s\").")
-    part = table[table["solver"] == "cbba"]
+    part = table[table["solver"] == cbba]
     if part.empty:
-        return Claim(statement, None, "`cbba` not in this run.")
+        return Claim(statement, None, f"`{cbba}` not in this run.")
     runs = int(part["trials"].sum())
     failed = int(part["timeouts"].sum())
     return Claim(statement, failed == runs,
@@ -301,18 +314,18 @@ def _claim_same_routes(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
     statement = ("The memory-aware strategy does not change the solution: the proposed method and LRCA have "
                  "the same largest route on every instance (Table I; Section VI, \"without compromising "
                  "solution quality\").")
-    absent = _missing(table, ("lrca", PROPOSED))
+    absent = _missing(table, (_lrca(), _proposed()))
     if absent:
         return Claim(statement, None, absent)
     differ = []
     pairs = 0
     for instance, part in _instances(table):
-        if {"lrca", PROPOSED} <= set(part.index):
+        if {_lrca(), _proposed()} <= set(part.index):
             pairs += 1
-            gap_km = part.loc[PROPOSED, "dist_km_mean"] - part.loc["lrca", "dist_km_mean"]
+            gap_km = part.loc[_proposed(), "dist_km_mean"] - part.loc[_lrca(), "dist_km_mean"]
             if abs(gap_km) > SAME_KM:
-                differ.append(f"{instance}: {part.loc[PROPOSED, 'dist_km_mean']:.3f} km against LRCA's "
-                              f"{part.loc['lrca', 'dist_km_mean']:.3f} km")
+                differ.append(f"{instance}: {part.loc[_proposed(), 'dist_km_mean']:.3f} km against LRCA's "
+                              f"{part.loc[_lrca(), 'dist_km_mean']:.3f} km")
     return Claim(statement, not differ, f"Equal on {pairs - len(differ)} of {pairs} instances"
                  + (f"; not on {_listed(differ)}." if differ else "."))
 
@@ -332,8 +345,8 @@ def _claim_robot_trend(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
                  "number of robots and stays above 1.")
     ours = {k: v for k, v in _speedups(table).items() if spec_size(k)[0] == FIXED_TASKS}
     if len(ours) < MIN_SERIES:
-        return Claim(statement, None, f"needs {MIN_SERIES} instances with {FIXED_TASKS} tasks, `lrca` and "
-                                      f"`{PROPOSED}`; this run has {len(ours)}.")
+        return Claim(statement, None, f"needs {MIN_SERIES} instances with {FIXED_TASKS} tasks, `{_lrca()}` "
+                                      f"and `{_proposed()}`; this run has {len(ours)}.")
     rho, listed = _trend(ours, 1)
     paper_rho, _ = _trend({k: v for k, v in _speedups(paper).items() if k in ours}, 1)
     return Claim(statement, rho < 0 and min(ours.values()) > 1,
@@ -346,8 +359,8 @@ def _claim_task_trend(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
                  "of tasks (Section V-B): the LRCA / proposed time ratio rises with the tasks.")
     ours = {k: v for k, v in _speedups(table).items() if spec_size(k)[1] == FIXED_ROBOTS}
     if len(ours) < MIN_SERIES:
-        return Claim(statement, None, f"needs {MIN_SERIES} instances with {FIXED_ROBOTS} robots, `lrca` and "
-                                      f"`{PROPOSED}`; this run has {len(ours)}.")
+        return Claim(statement, None, f"needs {MIN_SERIES} instances with {FIXED_ROBOTS} robots, `{_lrca()}` "
+                                      f"and `{_proposed()}`; this run has {len(ours)}.")
     rho, listed = _trend(ours, 0)
     paper_rho, _ = _trend({k: v for k, v in _speedups(paper).items() if k in ours}, 0)
     return Claim(statement, rho > 0,
@@ -359,7 +372,8 @@ def _claim_slow_baselines(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
     statement = (f"As the problem grows, OR-Tools and LKH3 take over {SLOW_S:g} s (Section V-B): on every "
                  f"instance where the paper's took over {SLOW_S:g} s, ours do too.")
     lines, checked, holds = [], 0, True
-    for solver in ("ortools", "lkh3"):
+    slow_solvers = paper_figures.claim_solvers("slow")
+    for solver in slow_solvers:
         slow = paper[(paper["solver"] == solver) & (paper["time_s_mean"] > SLOW_S)]["instance"]
         ours = table[(table["solver"] == solver) & table["instance"].isin(slow)]
         if ours.empty:
@@ -370,13 +384,15 @@ def _claim_slow_baselines(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
         lines.append(f"`{solver}`: {len(ours) - len(fast)} of {len(ours)} such instances over {SLOW_S:g} s "
                      f"(ours {_span(ours['time_s_mean'])})")
     if not checked:
-        return Claim(statement, None, "no such instance with `ortools` or `lkh3` in this run.")
+        return Claim(statement, None, "no such instance with " + " or ".join(f"`{name}`" for name in slow_solvers)
+                     + " in this run.")
     return Claim(statement, holds, "; ".join(lines) + ".")
 
 
-RANKING = (PROPOSED, "milp-lkh3", "lkh3", "ortools", "cbba")
-"""Section V-B's order by largest route: the proposed method (and LRCA), then Gurobi+LKH3, LKH3,
-OR-Tools and CBBA "in most cases"."""
+def _ranking() -> tuple[str, ...]:
+    """Section V-B's order by largest route: the proposed method (and LRCA), then Gurobi+LKH3, LKH3,
+    OR-Tools and CBBA "in most cases" (``facts.toml``)."""
+    return paper_figures.claim_solvers("ranking")
 
 
 def _mean_ranks(table: pd.DataFrame, solvers: list[str]) -> pd.Series:
@@ -393,11 +409,11 @@ def _claim_ranking(table: pd.DataFrame, paper: pd.DataFrame) -> Claim:
     statement = ("By largest route the proposed method comes first, then Gurobi+LKH3, LKH3, OR-Tools and "
                  "CBBA, \"in most cases\" (Section V-B): read as the order of their mean ranks over the "
                  "instances, for those of them in this run.")
-    solvers = [name for name in RANKING if name in set(table["solver"])]
-    ours = _mean_ranks(table, solvers) if PROPOSED in solvers and len(solvers) >= MIN_SERIES else pd.Series()
+    solvers = [name for name in _ranking() if name in set(table["solver"])]
+    ours = _mean_ranks(table, solvers) if _proposed() in solvers and len(solvers) >= MIN_SERIES else pd.Series()
     if ours.empty:
-        return Claim(statement, None, f"needs `{PROPOSED}` and {MIN_SERIES - 1} of "
-                     + ", ".join(f"`{name}`" for name in RANKING[1:]) + " on one instance.")
+        return Claim(statement, None, f"needs `{_proposed()}` and {MIN_SERIES - 1} of "
+                     + ", ".join(f"`{name}`" for name in _ranking()[1:]) + " on one instance.")
     theirs = _mean_ranks(paper[paper["instance"].isin(table["instance"])], solvers)
 
     def listed(ranks: pd.Series) -> str:
@@ -551,7 +567,7 @@ def _maps(paths: pd.DataFrame, planners: tuple[str, ...]) -> list[tuple[str, pd.
 def _claim_ovs_fastest(paths: pd.DataFrame, paper: pd.DataFrame) -> Claim:
     statement = "OVS is the fastest of the paper's planners on every map (Fig. 3(a))."
     checked, misses = 0, []
-    for env, part in _maps(paths, PAPER_PLANNERS):
+    for env, part in _maps(paths, paper_figures.fig3_planners()):
         if "ovs" not in part.index or len(part) < 2:
             continue
         checked += 1
@@ -577,7 +593,7 @@ def _claim_ovs_under_10ms(paths: pd.DataFrame, paper: pd.DataFrame) -> Claim:
 def _speed_margins(paths: pd.DataFrame) -> dict[str, float]:
     """Per map: the next-fastest paper planner's mean time over OVS's."""
     margins = {}
-    for env, part in _maps(paths, PAPER_PLANNERS):
+    for env, part in _maps(paths, paper_figures.fig3_planners()):
         if "ovs" in part.index and len(part) > 1 and part.loc["ovs", "time_ms_mean"] > 0:
             margins[env] = part.drop(index="ovs")["time_ms_mean"].min() / part.loc["ovs", "time_ms_mean"]
     return margins
@@ -620,7 +636,7 @@ def _claim_shortest_by_map(paths: pd.DataFrame, paper: pd.DataFrame) -> Claim:
                  "OVS on the large one (Section V-A).")
     expected = {"small": "astar", "medium": "astar", "large": "ovs"}
     found, misses = [], []
-    for env, part in _maps(paths, PAPER_PLANNERS):
+    for env, part in _maps(paths, paper_figures.fig3_planners()):
         if env not in expected or expected[env] not in part.index:
             continue
         best = part["length_m_mean"].idxmin()
@@ -646,7 +662,7 @@ def _claim_neural_timeout(paths: pd.DataFrame, paper: pd.DataFrame) -> Claim:
 def _length_margins(paths: pd.DataFrame) -> dict[str, float]:
     """Per map: OVS's mean length over the shortest mean of the other paper planners, minus 1, in percent."""
     margins = {}
-    for env, part in _maps(paths, PAPER_PLANNERS):
+    for env, part in _maps(paths, paper_figures.fig3_planners()):
         if "ovs" in part.index and len(part) > 1:
             best = part.drop(index="ovs")["length_m_mean"].min()
             margins[env] = 100.0 * (part.loc["ovs", "length_m_mean"] / best - 1.0)

@@ -1,9 +1,9 @@
 """The paper's published figures: the one reader of the data files in ``mrtpp/scenarios/paper/``.
 
 The paper's Table I (Section V-B, ``table1.csv``), Fig. 3 (Section V-A, ``fig3.csv``) and the few facts
-the figures rest on (``facts.toml``: which of Table I's methods is the proposed one, Fig. 3's time
-limit) are data, not code; every module that needs one of them asks here. The packaged files are read
-once and cached; the tables are handed out as copies, so a caller may change its own.
+the figures rest on (``facts.toml``: which of Table I's methods is the proposed one and which the claims
+of Section V-B name, Fig. 3's time limit) are data, not code; every module that needs one of them asks
+here. The packaged files are read once and cached; the tables are handed out as copies, so a caller may change its own.
 
 This module belongs to the core: it imports neither :mod:`mrtpp.harness`, :mod:`mrtpp.experiments` nor :mod:`mrtpp.report`.
 """
@@ -102,6 +102,20 @@ def table1_solvers() -> tuple[str, ...]:
 def proposed_solver() -> str:
     """Our name of the paper's proposed method (Table I's "Proposed")."""
     return _fact("table1", "proposed", str)
+
+
+def claim_solver(key: str) -> str:
+    """Our name of a method the claims of Section V-B name: ``lrca`` or ``cbba`` (``facts.toml``)."""
+    return _fact("table1", key, str)
+
+
+def claim_solvers(key: str) -> tuple[str, ...]:
+    """Our names of the methods a claim of Section V-B lists, in its order: ``slow`` (OR-Tools and LKH3,
+    over 100 s) or ``ranking`` (the order by largest route, the proposed method first; ``facts.toml``)."""
+    names = _fact("table1", key, list)
+    if not all(isinstance(name, str) for name in names):
+        raise InputError(f"{PAPER_DIR / 'facts.toml'}: [table1] '{key}' must be a list of solver names")
+    return tuple(names)
 
 
 @lru_cache(maxsize=None)

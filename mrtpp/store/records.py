@@ -1,12 +1,12 @@
-"""The records of the studies that are not grids (scaling, anytime, paths), in the results store.
+"""The records of the studies that are not grids (scaling, anytime, paths, a kind of your own), in the results store.
 
 Every study keeps its records in the ``records`` table of ``<results>/runs.sqlite``, beside the grids'
-runs: one row per record with a typed key (the study, the record's ``kind`` and the fields of
-:data:`RECORD_KEYS` for that kind) and the record itself as a JSON payload. A record is committed as
-soon as it exists, so a study stopped at any point resumes with nothing lost; a record of a key already
-stored replaces it. The ``studies`` table remembers each study's kind, scenario file and provenance (the
-command that ran it and any notes on how the run went), so ``mrtpp report`` rebuilds its tables from the
-store alone.
+runs: one row per record with a typed key (the study, the record's ``kind`` and the fields the study
+declares for that kind, :attr:`mrtpp.core.study.Study.record_keys`) and the record itself as a JSON
+payload. A record is committed as soon as it exists, so a study stopped at any point resumes with nothing
+lost; a record of a key already stored replaces it. The ``studies`` table remembers each study's kind,
+scenario file and provenance (the command that ran it and any notes on how the run went), so ``mrtpp
+report`` rebuilds its tables from the store alone.
 
 :func:`import_jsonl` and :func:`import_paths_folder` convert the files earlier versions of mrtpp kept
 (``scaling.jsonl``, ``anytime.jsonl``, the per-map files of ``paths/``); ``mrtpp store upgrade`` calls them.
@@ -18,20 +18,12 @@ import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Mapping
 
 from mrtpp.core.errors import InputError
 
-SOLVE_KEY = ("study", "instance", "solver", "matrices", "budget_s", "seed", "config_hash")
-RECORD_KEYS: dict[str, tuple[str, ...]] = {
-    "provenance": ("study",),
-    "matrix": ("instance", "planner"),
-    "problem": ("instance",),
-    "solve": SOLVE_KEY,
-    "skipped": SOLVE_KEY,
-    "pairs": ("env",),
-    "queries": ("env", "planner"),
-}
-"""The fields that identify a record of each kind (a missing field counts as ``None``)."""
+RecordKeys = Mapping[str, tuple[str, ...]]
+"""For each record ``kind``, the fields that identify a record of it (a missing field counts as ``None``)."""
 
 RECORDS_TABLE = ("CREATE TABLE IF NOT EXISTS records (study TEXT NOT NULL, kind TEXT NOT NULL, key TEXT NOT NULL, "
                  "payload TEXT NOT NULL, finished_at TEXT, PRIMARY KEY (study, kind, key))")
@@ -39,12 +31,18 @@ STUDIES_TABLE = ("CREATE TABLE IF NOT EXISTS studies (name TEXT PRIMARY KEY, kin
                  "scenario TEXT NOT NULL, provenance TEXT NOT NULL)")
 
 
-def record_key(record: dict) -> str:
-    """The canonical key of ``record``: its kind's :data:`RECORD_KEYS` fields as JSON."""
+def record_key(record: dict, keys: RecordKeys) -> str:
+    """The canonical key of ``record``: the fields ``keys`` declares for its kind, as JSON.
+
+    Raises
+    ------
+    ValueError
+        ``keys`` declares no fields for the record's kind.
+    """
     kind = record.get("kind")
-    if kind not in RECORD_KEYS:
+    if kind not in keys:
         raise ValueError(f"record of unknown kind {kind!r}: {sorted(record)}")
-    return json.dumps([record.get(name) for name in RECORD_KEYS[kind]])
+    return json.dumps([record.get(name) for name in keys[kind]])
 
 
 @dataclass(frozen=True)
@@ -65,12 +63,15 @@ class StudyRecords:
     ----------
     db : the store's open connection (:meth:`mrtpp.store.results.ResultsStore.study_records`).
     study : the study's name (its scenario file's stem, e.g. ``scaling``).
+    keys : the study's record keys (:attr:`mrtpp.core.study.Study.record_keys`); only records of its kinds
+        can be added (none without it: the records are read only).
     commit : commit after every record (``False`` inside a conversion's one transaction).
     """
 
-    def __init__(self, db, study: str, commit: bool = True) -> None:
+    def __init__(self, db, study: str, keys: RecordKeys | None = None, commit: bool = True) -> None:
         self._db = db
         self.study = study
+        self.keys: RecordKeys = keys or {}
         self._commit = commit
         cursor = db.execute("SELECT payload FROM records WHERE study = ? ORDER BY rowid", (study,))
         self.items: list[dict] = [json.loads(payload) for (payload,) in cursor]
@@ -84,13 +85,14 @@ class StudyRecords:
 
     def add(self, record: dict) -> dict:
         """Store ``record`` (replacing one of the same key) and commit; return it."""
-        key = record_key(record)
+        key = record_key(record, self.keys)
         self._db.execute("INSERT OR REPLACE INTO records (study, kind, key, payload, finished_at) VALUES (?, ?, ?, ?, ?)",
                          (self.study, record["kind"], key, json.dumps(record, default=float),
                           record.get("finished_at")))
         if self._commit:
             self._db.commit()
-        self.items = [item for item in self.items if item.get("kind") != record["kind"] or record_key(item) != key]
+        self.items = [item for item in self.items
+                      if item.get("kind") != record["kind"] or record_key(item, self.keys) != key]
         self.items.append(record)
         return record
 
@@ -136,22 +138,23 @@ def report_provenance(markdown: Path) -> tuple[str | None, tuple[str, ...]]:
     return command, tuple(notes)
 
 
-def import_jsonl(db, path: Path, study: str) -> int:
-    """Copy every record of the JSON-lines file ``path`` into the store as study ``study``; the count.
+def import_jsonl(db, path: Path, study: str, keys: RecordKeys) -> int:
+    """Copy every record of the JSON-lines file ``path`` into the store as study ``study``, whose records
+    have ``keys``; the count.
 
     Raises
     ------
     InputError
-        A line is not a JSON record of a known kind.
+        A line is not a JSON record of a kind ``keys`` declares.
     """
-    records = StudyRecords(db, study, commit=False)
+    records = StudyRecords(db, study, keys, commit=False)
     count = 0
     for number, line in enumerate(path.read_text().splitlines(), start=1):
         if not line.strip():
             continue
         try:
             record = json.loads(line)
-            record_key(record)
+            record_key(record, keys)
         except (ValueError, TypeError, AttributeError) as err:
             raise InputError(f"{path}: line {number} is not a study record ({err})") from None
         records.add(record)
@@ -159,15 +162,15 @@ def import_jsonl(db, path: Path, study: str) -> int:
     return count
 
 
-def import_paths_folder(db, folder: Path, study: str = "paths") -> tuple[int, list[Path]]:
+def import_paths_folder(db, folder: Path, keys: RecordKeys, study: str = "paths") -> tuple[int, list[Path]]:
     """Copy the per-map files of an earlier paths study (``<env>.json``, ``<env>-cases.json``,
-    ``<env>-<planner>.csv``) into the store as ``pairs`` and ``queries`` records; the number of records
-    and the files copied (the cases files excepted)."""
+    ``<env>-<planner>.csv``) into the store as ``pairs`` and ``queries`` records (of the paths study's
+    ``keys``); the number of records and the files copied (the cases files excepted)."""
     import pandas as pd
 
     from mrtpp.core.files import output_path
 
-    records = StudyRecords(db, study, commit=False)
+    records = StudyRecords(db, study, keys, commit=False)
     count, copied = 0, []
     for meta_path in sorted(folder.glob("*.json")):
         if meta_path.name.endswith("-cases.json"):

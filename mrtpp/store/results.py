@@ -8,8 +8,9 @@ interrupted run resumes with nothing lost and nothing run twice.
 
 Grids are stored by name with their configuration and identity digest
 (:meth:`mrtpp.harness.config.BenchConfig.identity`). The schema version is SQLite's ``user_version``; a
-store of schema 0 (mrtpp before grid identities) is converted by ``mrtpp store upgrade``
-(:func:`upgrade_store`), a file that is not a store, or a newer one, is an :class:`InputError`.
+store of schema 0 (mrtpp before grid identities) or 1 (before the route pictures' table,
+:mod:`mrtpp.store.pictures`) is converted by ``mrtpp store upgrade`` (:func:`upgrade_store`), a file that
+is not a store, or a newer one, is an :class:`InputError`.
 """
 
 from __future__ import annotations
@@ -23,12 +24,14 @@ from pathlib import Path
 from typing import TypedDict, get_args, get_type_hints
 
 from mrtpp.harness.config import RunKey, extended_grid
-from mrtpp.store.records import RECORDS_TABLE, STUDIES_TABLE, StudyInfo, StudyRecords, remember_study, stored_studies
+from mrtpp.store.records import (RECORDS_TABLE, STUDIES_TABLE, RecordKeys, StudyInfo, StudyRecords, remember_study,
+                                 stored_studies)
 from mrtpp.store.best_known import BestKnown
+from mrtpp.store.pictures import PICTURES_TABLE, RoutePicture, read_picture, stored_keys, write_picture
 from mrtpp.core.digests import json_digest
 from mrtpp.core.errors import InputError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 FAILED_STATUSES = ("timeout", "crashed")  # runs `--retry-failed` redoes; infeasible results are answers
 class RunRow(TypedDict):
     """One stored run (a row of table ``runs``): what :func:`mrtpp.experiments.grid.make_row` returns and
@@ -160,8 +163,8 @@ def plain_json(value):
 
 
 class ResultsStore:
-    """``<results>/runs.sqlite``: tables ``runs``, ``grids`` and ``best_known`` of the grids, ``records`` and
-    ``studies`` of the other studies (:mod:`mrtpp.store.records`); created on first use.
+    """``<results>/runs.sqlite``: tables ``runs``, ``grids``, ``best_known`` and ``route_pictures`` of the grids,
+    ``records`` and ``studies`` of the other studies (:mod:`mrtpp.store.records`); created on first use.
 
     Raises
     ------
@@ -192,6 +195,7 @@ class ResultsStore:
                 self._db.execute(f"CREATE TABLE runs ({columns}, PRIMARY KEY ({', '.join(KEY)}))")
                 self._db.execute(_GRIDS)
                 self._db.execute(_BEST)
+                self._db.execute(PICTURES_TABLE)
                 self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
                 self._db.commit()
             present = {record[1] for record in self._db.execute("PRAGMA table_info(runs)")}
@@ -232,10 +236,11 @@ class ResultsStore:
         self._db.execute(STUDIES_TABLE)
         self._db.commit()
 
-    def study_records(self, name: str) -> StudyRecords:
-        """The records of study ``name`` (:mod:`mrtpp.store.records`), to read and extend."""
+    def study_records(self, name: str, keys: RecordKeys | None = None) -> StudyRecords:
+        """The records of study ``name`` (:mod:`mrtpp.store.records`), to read, and to extend with records
+        of the kinds ``keys`` declares (the study's :attr:`~mrtpp.core.study.Study.record_keys`)."""
         self._study_tables()
-        return StudyRecords(self._db, name)
+        return StudyRecords(self._db, name, keys)
 
     def remember_study(self, info: StudyInfo, commit: bool = True) -> None:
         """Remember study ``info.name``'s kind, scenario and provenance (for ``mrtpp report``)."""
@@ -310,6 +315,19 @@ class ResultsStore:
         return {key: BestKnown(key, instance, dist, json.loads(routes), solver, found)
                 for key, instance, dist, routes, solver, found in cursor}
 
+    def add_route_picture(self, key: RunKey, picture: RoutePicture) -> None:
+        """Store the route picture of run ``key`` (:mod:`mrtpp.store.pictures`) and commit at once."""
+        write_picture(self._db, key, picture)
+        self._db.commit()
+
+    def route_picture(self, key: RunKey) -> RoutePicture | None:
+        """The stored route picture of run ``key``, or ``None``."""
+        return read_picture(self._db, key)
+
+    def route_picture_keys(self) -> set[RunKey]:
+        """The keys of the runs whose route picture is stored."""
+        return stored_keys(self._db)
+
     def rows(self) -> list[RunRow]:
         """Every stored run as a dict, JSON columns decoded."""
         cursor = self._db.execute(f"SELECT {', '.join(COLUMNS)} FROM runs ORDER BY rowid")
@@ -334,12 +352,14 @@ def _schema0_config_hash(config, entry) -> str:
 
 
 def upgrade_store(results_dir: str | Path) -> tuple[int, int]:
-    """Convert a schema-0 store in place to :data:`SCHEMA_VERSION`; return (grids, rows re-keyed).
+    """Convert a store of schema 0 or 1 in place to :data:`SCHEMA_VERSION`; return (grids, rows re-keyed).
 
-    Every stored grid gets its identity, and the rows of its solvers the current ``config_hash`` (which
-    names the map by content and includes the penalty). Rows of no stored grid keep their key and are
-    simply never selected by a report. Converted rows carry no problem hash, so they are not offered as
-    best-known solutions (``mrtpp best-known improve`` finds new ones for their instances).
+    From schema 0, every stored grid gets its identity, and the rows of its solvers the current
+    ``config_hash`` (which names the map by content and includes the penalty). Rows of no stored grid keep
+    their key and are simply never selected by a report. Converted rows carry no problem hash, so they are
+    not offered as best-known solutions (``mrtpp best-known improve`` finds new ones for their instances).
+    From schema 0 or 1, the store gets the empty table of the route pictures, which ``mrtpp store
+    upgrade`` then fills (:func:`mrtpp.store.pictures.store_route_pictures`).
 
     Raises
     ------
@@ -357,18 +377,21 @@ def upgrade_store(results_dir: str | Path) -> tuple[int, int]:
             raise InputError(f"{path}: already schema {max(version, SCHEMA_VERSION)}; nothing to convert")
         grids = list(db.execute("SELECT name, config FROM grids"))
         rekeyed = 0
-        db.execute("ALTER TABLE grids ADD COLUMN identity TEXT NOT NULL DEFAULT ''")
-        present = {record[1] for record in db.execute("PRAGMA table_info(runs)")}
-        for name in sorted(set(COLUMNS) - present):
-            db.execute(f"ALTER TABLE runs ADD COLUMN {name} {COLUMNS[name]}")
-        db.execute(_BEST)
-        for name, text in grids:
-            config = config_from_dict(json.loads(text))
-            for entry in config.solvers:
-                cursor = db.execute("UPDATE OR REPLACE runs SET config_hash = ? WHERE config_hash = ? AND solver = ?",
-                                    (config.config_hash(entry), _schema0_config_hash(config, entry), entry.label))
-                rekeyed += cursor.rowcount
-            db.execute("UPDATE grids SET identity = ? WHERE name = ?", (config.identity(), name))
+        if version == 0:
+            db.execute("ALTER TABLE grids ADD COLUMN identity TEXT NOT NULL DEFAULT ''")
+            present = {record[1] for record in db.execute("PRAGMA table_info(runs)")}
+            for name in sorted(set(COLUMNS) - present):
+                db.execute(f"ALTER TABLE runs ADD COLUMN {name} {COLUMNS[name]}")
+            db.execute(_BEST)
+            for name, text in grids:
+                config = config_from_dict(json.loads(text))
+                for entry in config.solvers:
+                    cursor = db.execute("UPDATE OR REPLACE runs SET config_hash = ? WHERE config_hash = ? AND "
+                                        "solver = ?", (config.config_hash(entry), _schema0_config_hash(config, entry),
+                                                       entry.label))
+                    rekeyed += cursor.rowcount
+                db.execute("UPDATE grids SET identity = ? WHERE name = ?", (config.identity(), name))
+        db.execute(PICTURES_TABLE)
         db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
     db.close()
     return len(grids), rekeyed

@@ -10,7 +10,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from mrtpp.experiments.anytime import load_anytime, run_anytime, solve_records, solver_entries
+from mrtpp.experiments.anytime import RECORD_KEYS, load_anytime, run_anytime, solve_records, solver_entries
 from mrtpp.harness.executors import check_workers
 from mrtpp.store.results import ResultsStore
 from mrtpp.core.study import ReproduceOptions, StudyUi, check_solvers
@@ -20,6 +20,7 @@ from mrtpp.studies.common import study_store
 class AnytimeStudy:
     kind = "anytime"
     options = frozenset({"solvers", "workers"})
+    record_keys = RECORD_KEYS
 
     def __init__(self, path: Path, data: dict) -> None:
         self.path = path
@@ -44,7 +45,7 @@ class AnytimeStudy:
             ui.note(f"[{time.strftime('%H:%M:%S')}] {text}")
 
         with study_store(self, options) as store:
-            run_anytime(config, store.study_records(self.name), workers=options.workers or 1,
+            run_anytime(config, store.study_records(self.name, self.record_keys), workers=options.workers or 1,
                         cache_dir=results_dir / "cache", note=note)
             written = self.report(store, results_dir, ui)
         ui.say("wrote " + ", ".join(str(path) for path in written))

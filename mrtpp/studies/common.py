@@ -1,4 +1,4 @@
-"""The study kinds (:data:`mrtpp.core.study.STUDY_KINDS`): each runs its experiment through ``experiments/`` and
+"""The study kinds (:data:`mrtpp.core.registry.STUDY_KINDS`): each runs its experiment through ``experiments/`` and
 writes its report through ``report/``, talking to the user only through a
 :class:`mrtpp.core.study.StudyUi`."""
 

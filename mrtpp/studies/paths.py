@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mrtpp.experiments.paths import load_paths_config, run_paths_experiment, stored_raw, summarise_paths
+from mrtpp.experiments.paths import (RECORD_KEYS, load_paths_config, run_paths_experiment, stored_raw,
+                                    summarise_paths)
 from mrtpp.report.paths import paths_markdown
 from mrtpp.store.results import ResultsStore
 from mrtpp.core.study import ReproduceOptions, StudyUi
@@ -27,6 +28,7 @@ def map_overrides(maps) -> dict[str, str]:
 class PathsStudy:
     kind = "paths"
     options = frozenset({"queries", "maps"})
+    record_keys = RECORD_KEYS
 
     def __init__(self, path: Path, data: dict) -> None:
         self.path = path
@@ -55,7 +57,7 @@ class PathsStudy:
 
             with study_store(self, options) as store:
                 table = run_paths_experiment(config, results_dir, tests=options.queries, progress=progress,
-                                             records=store.study_records(self.name))
+                                             records=store.study_records(self.name, self.record_keys))
         write_paths_report(table, results_dir, config)
         ui.say(paths_markdown(table))
         ui.say(f"wrote {results_dir / 'paths.csv'}, {results_dir / 'paths.md'}, {results_dir / 'paths.png'}")

@@ -9,7 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from mrtpp.harness.executors import check_workers
-from mrtpp.experiments.scaling import compare_on_table1, run_scaling, scaling_config, solve_records
+from mrtpp.experiments.scaling import RECORD_KEYS, compare_on_table1, run_scaling, scaling_config, solve_records
 from mrtpp.store.results import ResultsStore
 from mrtpp.core.study import ReproduceOptions, StudyUi, check_solvers
 from mrtpp.studies.common import study_store
@@ -18,6 +18,7 @@ from mrtpp.studies.common import study_store
 class ScalingStudy:
     kind = "scaling"
     options = frozenset({"time_limit_s", "budget_s", "solvers", "matrix_workers", "scheduler"})
+    record_keys = RECORD_KEYS
 
     def __init__(self, path: Path, data: dict) -> None:
         self.path = path
@@ -26,7 +27,7 @@ class ScalingStudy:
 
     def cells(self):
         """``(instance, solver)`` of every size and solver, trial 0 (a solver that fails stops at its size)."""
-        return [(spec, entry.name) for group in self.config.groups for spec in group.instances
+        return [(spec, entry.name) for group in self.config.groups for spec in group.names()
                 for entry in self.config.solvers]
 
     def reproduce(self, options: ReproduceOptions, ui: StudyUi) -> int:
@@ -39,7 +40,7 @@ class ScalingStudy:
         workers = options.matrix_workers or os.cpu_count() or 1
         results_dir = options.folder(self.path.stem)
         cache_dir = results_dir / "cache"
-        ui.note(f"scaling: {', '.join(g for group in config.groups for g in group.instances)}; solvers "
+        ui.note(f"scaling: {', '.join(g for group in config.groups for g in group.names())}; solvers "
                 f"{', '.join(e.label for e in config.solvers)}; {config.time_limit_s:g} s limit, "
                 f"{config.budget_s:g} s budget; matrices on {workers} worker(s)")
 
@@ -47,7 +48,7 @@ class ScalingStudy:
             ui.note(f"[{time.strftime('%H:%M:%S')}] {text}")
 
         with study_store(self, options) as store:
-            records = store.study_records(self.name)
+            records = store.study_records(self.name, self.record_keys)
             compare_on_table1(records, time_limit_s=config.time_limit_s, workers=workers, cache_dir=cache_dir,
                               note=note)
             run_scaling(config, records, workers=workers, cache_dir=cache_dir, scheduler=options.scheduler, note=note)

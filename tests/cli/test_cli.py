@@ -301,9 +301,8 @@ def test_sigterm_stops_a_background_run_cleanly(tmp_path):
 
 
 def test_matrix_json_is_the_problem_that_plan_and_a_grid_read(tmp_path):
-    from mrtpp.harness.config import read_problem
     from mrtpp.harness.plan import plan_problem
-    from mrtpp.sources.formats import write_problem
+    from mrtpp.sources.formats import read_problem, write_problem
     from mrtpp.core.problem import Problem, Solution, evaluate, load_problem
 
     common = ("matrix", "--instance", "T10R2", "--seed", 1, "--planner", "exact", "--no-cache")

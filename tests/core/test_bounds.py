@@ -13,6 +13,7 @@ from mrtpp.maps import load_map
 from mrtpp.core.problem import Problem, Solution, evaluate
 from mrtpp.sources.scenario import draw_instance
 from mrtpp.core.solver import declared
+from mrtpp.core.stopping import StoppingRule
 from small_instances import enumerated_optimum_m, non_metric_problem, small_problems
 
 
@@ -101,19 +102,15 @@ def ovs_problem():
 
 
 FASTER = {"lkh3": {"greedy_start": True}}
-"""Settings that keep a solver's run short here; an anytime search gets a 2 s budget, as a grid passes one."""
-
-
-def bound_test_settings(name: str) -> dict:
-    budget = {"budget_s": 2.0} if declared(registry.task_solver(name), "anytime") else {}
-    return {**budget, **FASTER.get(name, {})}
+"""Settings that keep a solver's run short here; an anytime search gets a 2 s budget, as a grid gives one."""
 
 
 @pytest.mark.parametrize("name", sorted(registry.TASK_SOLVERS))
 def test_bound_is_below_every_solver_on_ovs_matrices(ovs_problem, name):
-    solver = registry.task_solver(name)(**bound_test_settings(name))
+    solver = registry.task_solver(name)(**FASTER.get(name, {}))
     declared(solver, "warm_up")()  # as the runner does: compiling kernels must not eat the time limit
-    evaluation = evaluate(ovs_problem, Solution(solver.solve(ovs_problem, time_limit=20.0, seed=0).routes))
+    stop = StoppingRule(20.0, 2.0 if declared(solver, "anytime") else None)
+    evaluation = evaluate(ovs_problem, Solution(solver.solve(ovs_problem, stop=stop, seed=0).routes))
     bounds = lower_bounds(ovs_problem)
     assert evaluation.complete
     assert bounds.round_trip_m <= evaluation.max_distance_m

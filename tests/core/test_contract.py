@@ -21,6 +21,7 @@ from mrtpp.planning.base import PathPlannerBase
 from mrtpp.sources.scenario import draw_instance
 from mrtpp.core.solver import (CompatSettings, TaskSolverBase, check_compat, declared, settings_for,
                           warm_up_problem)
+from mrtpp.core.stopping import StoppingRule
 from solvers_for_tests import BudgetedSolver, PlainPlanner, PlainSolver
 
 from repo_paths import REPO
@@ -37,8 +38,10 @@ def test_every_built_in_solver_subclasses_the_contract_and_declares_its_features
     assert isinstance(declared(cls, "anytime"), bool)
     # a compat mode is declared exactly when the constructor takes one (what `mrtpp plan --compat` needs)
     assert bool(declared(cls, "compat_modes")) == ("compat" in inspect.signature(cls).parameters)
-    if declared(cls, "anytime"):
-        assert "budget_s" in cls.profiles[cls.profile].__dataclass_fields__
+    # the search budget comes with the stopping rule, never as a setting
+    assert "budget_s" not in cls.profiles[cls.profile].__dataclass_fields__
+    assert list(inspect.signature(cls.solve).parameters)[:2] == ["self", "problem"]
+    assert {"stop", "seed"} <= set(inspect.signature(cls.solve).parameters)
 
 
 @pytest.mark.parametrize("name", BUILT_IN_PLANNERS)
@@ -68,9 +71,12 @@ def test_a_plug_in_solver_runs_through_the_harness(monkeypatch):
     config = load_config("smoke")
     assert config.solver_settings(SolverEntry("plain", "plain")) == {}
     assert config.solver_settings(SolverEntry("budgeted", "budgeted")) == {"budget_s": config.budget_s}
-    status, _, routes, info, error = solve_once(warm_up_problem(), "budgeted", {"budget_s": 0.5}, 10.0, 0)
-    assert (status, error, info["budget_s"]) == ("returned", None, 0.5) and sorted(sum(routes, [])) == [0, 1, 2]
-    assert solve_once(warm_up_problem(), "plain", {}, 10.0, 0)[0] == "returned"
+    settings, stop = config.solve_terms({"budget_s": 0.5})  # the stored budget goes to the rule
+    assert settings == {} and (stop.limit_s, stop.budget_s) == (config.time_limit_s, 0.5)
+    outcome = solve_once(warm_up_problem(), "budgeted", settings, stop, 0)
+    assert (outcome.status, outcome.error, outcome.info["budget_s"]) == ("returned", None, 0.5)
+    assert sorted(sum(outcome.routes, [])) == [0, 1, 2]
+    assert solve_once(warm_up_problem(), "plain", {}, StoppingRule(10.0), 0).status == "returned"
 
 
 def test_a_plug_in_planner_builds_matrices_pair_by_pair(monkeypatch):
@@ -86,12 +92,13 @@ def test_a_plug_in_planner_builds_matrices_pair_by_pair(monkeypatch):
 def test_plan_checks_compat_and_budget_against_what_the_solver_declares():
     from mrtpp.harness.plan import plan_settings
 
-    assert plan_settings(registry.task_solver("lrca"), "lrca", "reference", None, 600.0) == {"compat": "reference"}
+    settings, stop = plan_settings(registry.task_solver("lrca"), "lrca", "reference", None, 600.0)
+    assert settings == {"compat": "reference"} and stop == StoppingRule(600.0)
     with pytest.raises(InputError, match="solver 'plain' has no --compat mode"):
         plan_settings(PlainSolver, "plain", "reference", None, 600.0)
     with pytest.raises(InputError, match="'sideways': expected 'reference' or 'default'"):
         plan_settings(registry.task_solver("lrca"), "lrca", "sideways", None, 600.0)
-    assert plan_settings(BudgetedSolver, "budgeted", None, 5.0, 600.0) == {"budget_s": 5.0}
+    assert plan_settings(BudgetedSolver, "budgeted", None, 5.0, 600.0) == ({}, StoppingRule(600.0, 5.0))
     with pytest.raises(InputError, match="solver 'plain' is not an anytime search"):
         plan_settings(PlainSolver, "plain", None, 5.0, 600.0)
     with pytest.raises(InputError, match="must be positive and below --time-limit 10"):
@@ -117,23 +124,26 @@ def test_settings_come_from_a_named_profile_and_unknown_ones_are_input_errors():
     assert check_compat("x", "reference") == "reference"
 
 
-def scenario_entries() -> list[tuple[str, str, dict]]:
-    """Every solver column of the packaged scenario files, with the settings the grid gives it."""
+def scenario_entries() -> list[tuple[str, str, dict, StoppingRule]]:
+    """Every solver column of the packaged scenario files, with the settings and the rule the grid gives it."""
     entries = []
     for path in sorted(SCENARIO_DIR.glob("*.toml")):
         _, data = read_scenario(path)
         if "solvers" in data:
             config = load_config(path)
-            entries += [(path.stem, e.name, config.solver_settings(e)) for e in config.solvers]
+            entries += [(path.stem, e.name, *config.solve_terms(config.solver_settings(e))) for e in config.solvers]
         elif "anytime" in data:
-            entries += [(path.stem, e.name, dict(e.settings)) for e, _, _ in solver_entries(load_anytime(path))]
+            grid = load_anytime(path).sources[0].grid
+            entries += [(path.stem, e.name, *grid.solve_terms(dict(e.settings)))
+                        for e, _, _ in solver_entries(load_anytime(path))]
     return entries
 
 
-@pytest.mark.parametrize("scenario, name, settings", scenario_entries())
-def test_every_solver_accepts_the_settings_the_scenario_files_give_it(scenario, name, settings):
+@pytest.mark.parametrize("scenario, name, settings, stop", scenario_entries())
+def test_every_solver_accepts_the_settings_the_scenario_files_give_it(scenario, name, settings, stop):
     solver = registry.task_solver(name)(**settings)
     assert solver.name == name
+    assert stop.budget_s is None or declared(solver, "anytime")  # a budget only for a search that spends one
 
 
 def test_there_is_one_warm_up_problem():

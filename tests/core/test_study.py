@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from mrtpp.core.study import STUDY_KINDS, load_study, read_scenario, study_class
+from mrtpp.core.registry import STUDY_KINDS
+from mrtpp.core.study import load_study, read_scenario, study_class
 from mrtpp.core.data import SCENARIO_DIR
 from mrtpp.core.errors import InputError
 

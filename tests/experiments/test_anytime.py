@@ -2,7 +2,7 @@
 
 import pandas as pd
 
-from mrtpp.experiments.anytime import load_anytime, run_anytime, solve_records
+from mrtpp.experiments.anytime import RECORD_KEYS, load_anytime, run_anytime, solve_records
 from mrtpp.store.results import ResultsStore
 from mrtpp.report.anytime import anytime_table, budget_table, write_anytime
 
@@ -34,7 +34,7 @@ def test_tiny_anytime_grid_runs_records_and_reports(tmp_path):
     config = tiny_config(tmp_path)
     assert config.beside == ("auction",)
     store = ResultsStore(tmp_path)
-    records = store.study_records("anytime")
+    records = store.study_records("anytime", RECORD_KEYS)
     run_anytime(config, records, workers=1, cache_dir=tmp_path / "cache")
     solves = solve_records(records, config)
     assert sorted((r["solver"], r["budget_s"], r["seed"]) for r in solves) == [
@@ -44,8 +44,8 @@ def test_tiny_anytime_grid_runs_records_and_reports(tmp_path):
 
     store.close()
     with ResultsStore(tmp_path) as again:  # a second run reads the store and redoes nothing
-        run_anytime(config, again.study_records("anytime"), workers=1, cache_dir=tmp_path / "cache")
-        assert len(solve_records(again.study_records("anytime"), config)) == 5
+        run_anytime(config, again.study_records("anytime", RECORD_KEYS), workers=1, cache_dir=tmp_path / "cache")
+        assert len(solve_records(again.study_records("anytime", RECORD_KEYS), config)) == 5
 
     provenance = records.find(kind="provenance", study="anytime")
     csv, md, png = write_anytime(tmp_path / "out", solves, provenance, "mrtpp reproduce anytime")
@@ -63,7 +63,7 @@ def test_sources_mix_draws_and_problem_files_and_the_gap_is_to_the_reference(tmp
     config = load_anytime(tmp_path / "anytime.toml")
     assert config.instances == ("T10R2", "mtsp51_3")
     with ResultsStore(tmp_path) as store:
-        records = store.study_records("anytime")
+        records = store.study_records("anytime", RECORD_KEYS)
         run_anytime(config, records, workers=1, cache_dir=tmp_path / "cache")
         solves = solve_records(records, config)
     assert sorted((r["grid"], r["instance"], r["solver"]) for r in solves) == [

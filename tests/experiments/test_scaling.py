@@ -8,7 +8,8 @@ import pytest
 
 from mrtpp.core import registry
 from mrtpp.harness.config import Group, SolverEntry, load_config
-from mrtpp.experiments.scaling import exact_problem, growth_exponent, run_scaling, scaling_config, solve_records
+from mrtpp.experiments.scaling import (RECORD_KEYS, exact_problem, growth_exponent, run_scaling, scaling_config,
+                                      solve_records)
 from mrtpp.sources.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.core.problem import Solution, evaluate
@@ -22,11 +23,11 @@ def study(tmp_path_factory):
     folder = tmp_path_factory.mktemp("scaling")
     patch = pytest.MonkeyPatch()
     patch.setitem(registry.TASK_SOLVERS, "raising", "tests.solvers_for_tests:RaisingSolver")
-    config = replace(load_config("scaling"), groups=(Group("", ("T10R2", "T16R3")),), time_limit_s=60.0,
+    config = replace(load_config("scaling"), groups=(Group.of("", instances=["T10R2", "T16R3"]),), time_limit_s=60.0,
                      solvers=(SolverEntry("auction", "auction"), SolverEntry("cbba-warped", "cbba-warped"),
                               SolverEntry("raising", "raising")))
     store = ResultsStore(folder)
-    records = store.study_records("scaling")
+    records = store.study_records("scaling", RECORD_KEYS)
     run_scaling(config, records, workers=1, cache_dir=folder / "cache")
     yield config, records, folder
     store.close()
@@ -35,8 +36,8 @@ def study(tmp_path_factory):
 
 def test_scenario_lists_the_sizes_and_the_solvers():
     config = scaling_config()
-    assert config.groups[0].instances == ("T100R10", "T200R20", "T500R50", "T1000R100", "T2000R200", "T5000R500",
-                                          "T10000R1000")
+    assert config.groups[0].names() == ["T100R10", "T200R20", "T500R50", "T1000R100", "T2000R200", "T5000R500",
+                                        "T10000R1000"]
     names = {e.name for e in config.solvers}
     assert {"auction", "auction-ls", "lrca", "cbba-warped", "lkh3-minmax", "ortools-minmax"} <= names
     assert (config.max_tasks, config.max_distance_m) == (15, 15000.0)
@@ -89,7 +90,7 @@ def test_rerun_resumes_without_new_records(study):
     config, records, folder = study
     before = len(records.items)
     with ResultsStore(folder) as store:
-        again = store.study_records("scaling")
+        again = store.study_records("scaling", RECORD_KEYS)
         assert len(again.items) == before
         run_scaling(config, again, workers=1, cache_dir=folder / "cache")
         assert len(again.items) == before
@@ -115,12 +116,12 @@ def test_past_the_ovs_size_only_exact_matrices_are_built_and_solved(tmp_path, mo
     import mrtpp.experiments.scaling as scaling
 
     monkeypatch.setattr(scaling, "OVS_MAX_TASKS", 10)
-    config = replace(load_config("scaling"), groups=(Group("", ("T10R2", "T16R3")),), time_limit_s=60.0,
+    config = replace(load_config("scaling"), groups=(Group.of("", instances=["T10R2", "T16R3"]),), time_limit_s=60.0,
                      solvers=(SolverEntry("auction", "auction"),))
     assert scaling.size_config(config, "T10R2").planner == "ovs"
     assert scaling.size_config(config, "T16R3").planner == "exact"
     with ResultsStore(tmp_path) as store:
-        records = store.study_records("scaling")
+        records = store.study_records("scaling", RECORD_KEYS)
         run_scaling(config, records, workers=1, cache_dir=tmp_path / "cache")
         builds = sorted((r["instance"], r["planner"]) for r in records.items if r["kind"] == "matrix")
         assert builds == [("T10R2", "exact"), ("T10R2", "ovs"), ("T16R3", "exact")]

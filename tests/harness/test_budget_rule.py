@@ -9,8 +9,10 @@ from mrtpp.baselines.tasks.ortools_routing import ORToolsMinMaxSolver
 from mrtpp.harness.config import BenchConfig, Group, SolverEntry
 from mrtpp.harness.isolation import SolveOutcome
 from mrtpp.experiments.grid import Job, make_row
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, Solution, evaluate
 from mrtpp.core.solver import over_budget
+from mrtpp.core.stopping import StoppingRule
 
 
 def _problem(seed=3, robots=3, tasks=12):
@@ -37,9 +39,9 @@ def test_the_rule_allows_two_percent_and_at_least_a_tenth_of_a_second():
 def test_an_answer_past_the_budget_is_a_timeout_with_its_reason():
     problem = _problem()
     routes = [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9, 10, 11]]
-    config = BenchConfig(name="rule", groups=(Group("", ("T12R3",)),), solvers=(), time_limit_s=600.0)
-    late = SolveOutcome("returned", routes=routes, info={"budget_note": "building the model took 41.0 s"},
-                        solve_time_s=31.0)
+    config = BenchConfig(name="rule", groups=(Group.of("", instances=["T12R3"]),), solvers=(), time_limit_s=600.0)
+    late = SolveOutcome("returned", routes=routes, solve_time_s=31.0,
+                        ended=Outcome(StopReason.BUDGET, budget_note="building the model took 41.0 s"))
     row = make_row(_job(problem, 30.0), late, config)
     assert row["status"] == "timeout" and row["routes"] == routes
     assert row["error"] == ("answered after 31 s, over its 30 s search budget (building the model took 41.0 s)")
@@ -52,10 +54,10 @@ def test_an_answer_past_the_budget_is_a_timeout_with_its_reason():
 @pytest.mark.parametrize("solver", [LKH3MinMaxSolver, ORToolsMinMaxSolver])
 def test_a_set_up_past_the_budget_returns_a_complete_start_and_says_so(solver):
     problem = _problem()
-    instance = solver(budget_s=1e-6)
+    instance = solver()
     instance.warm_up()
-    solution = instance.solve(problem, time_limit=60.0, seed=0)
-    assert "of the search time" in solution.info["budget_note"]
-    assert "during" in solution.info["stopped_by"]
+    solution = instance.solve(problem, stop=StoppingRule(60.0, 1e-6), seed=0)
+    assert "of the search time" in solution.outcome.budget_note
+    assert solution.outcome.stopped_by is StopReason.BUDGET and solution.outcome.converged
     evaluation = evaluate(problem, Solution(solution.routes))
     assert evaluation.complete and evaluation.feasible

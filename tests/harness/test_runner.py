@@ -17,6 +17,7 @@ from mrtpp.harness.executors import DaskExecutor, LocalExecutor
 from mrtpp.experiments.grid import run_grid
 from mrtpp.store.results import ResultsStore
 from mrtpp.core.errors import InputError
+from mrtpp.core.stopping import StoppingRule
 from mrtpp.report.build import build_report
 from mrtpp.report.tables import COLUMNS
 from repo_paths import REPO
@@ -28,8 +29,8 @@ TEST_SOLVERS = {name: f"tests.solvers_for_tests:{cls}" for name, cls in [
 
 
 def small_config(solvers, **changes) -> BenchConfig:
-    config = BenchConfig(name="test", groups=(Group("g", ("T8R2", "T12R3")),), solvers=tuple(solvers), trials=2,
-                         time_limit_s=30.0, grace_s=1.0, budget_s=1.0)
+    config = BenchConfig(name="test", groups=(Group.of("g", instances=["T8R2", "T12R3"]),), solvers=tuple(solvers),
+                         trials=2, time_limit_s=30.0, grace_s=1.0, budget_s=1.0)
     return replace(config, **changes)
 
 
@@ -66,7 +67,7 @@ def test_smoke_grid_with_every_registered_solver(tmp_path):
 
 def test_timeouts_crashes_and_invalid_routes_are_recorded(tmp_path, test_solvers):
     names = ["auction", "slow", "segfault", "raising", "forgetful"]
-    config = small_config([SolverEntry(n, n) for n in names], groups=(Group("g", ("T8R2",)),), trials=1,
+    config = small_config([SolverEntry(n, n) for n in names], groups=(Group.of("g", instances=["T8R2"]),), trials=1,
                           time_limit_s=1.5, grace_s=0.5, budget_s=1.0)
     begin = time.monotonic()
     run_grid(config, tmp_path, LocalExecutor(2), workers=2)
@@ -153,7 +154,8 @@ def test_estimate_uses_stored_runs_then_budgets_then_limits(test_solvers):
     from mrtpp.harness.estimate import estimate_seconds
 
     config = small_config([SolverEntry("auction", "auction"), SolverEntry("ortools-minmax", "ortools-minmax"),
-                           SolverEntry("sleepy", "sleepy")], groups=(Group("g", ("T8R2", "T16R2")),), trials=1)
+                           SolverEntry("sleepy", "sleepy")], groups=(Group.of("g", instances=["T8R2", "T16R2"]),),
+                          trials=1)
     stored = [{"instance": "T8R2", "trial": 5, "solver": "auction", "config_hash": "old", "solve_time_s": 0.5}]
     likely, worst, pending = estimate_seconds(config, stored)
     assert pending == 6 and worst == 6 * config.time_limit_s
@@ -166,7 +168,8 @@ def test_estimate_uses_stored_runs_then_budgets_then_limits(test_solvers):
 
 def test_a_solve_past_its_limit_is_a_timeout_even_when_it_answered(tmp_path, test_solvers):
     config = small_config([SolverEntry("sleepy", "sleepy"), SolverEntry("auction", "auction")],
-                          groups=(Group("g", ("T8R2",)),), trials=1, time_limit_s=0.2, grace_s=5.0, budget_s=0.1)
+                          groups=(Group.of("g", instances=["T8R2"]),), trials=1, time_limit_s=0.2, grace_s=5.0,
+                          budget_s=0.1)
     run_grid(config, tmp_path, LocalExecutor(1), workers=1)
     with ResultsStore(tmp_path) as store:
         rows = {r["solver"]: r for r in store.rows()}
@@ -180,14 +183,17 @@ def test_short_solves_are_timed_as_the_median_of_repeated_calls(test_solvers):
     from mrtpp.harness.isolation import REPEAT_CALLS, solve_once
     from mrtpp.experiments.grid import pending_jobs
 
-    config = small_config([SolverEntry("auction", "auction")], groups=(Group("g", ("T8R2",)),), trials=1)
+    config = small_config([SolverEntry("auction", "auction")], groups=(Group.of("g", instances=["T8R2"]),), trials=1)
     problem = pending_jobs(config, set(), cache_dir=None, workers=1)[0].problem
-    status, time_s, routes, info, _ = solve_once(problem, "auction", {}, 30.0, 0)
-    assert status == "returned" and info["timed_calls"] == REPEAT_CALLS and time_s <= 1.0
+    outcome = solve_once(problem, "auction", {}, StoppingRule(30.0), 0)
+    info = outcome.info
+    assert outcome.status == "returned" and info["timed_calls"] == REPEAT_CALLS and outcome.solve_time_s <= 1.0
     assert info["first_call_s"] > 0 and "timing" not in info
-    status, time_s, routes, info, _ = solve_once(problem, "restless", {}, 30.0, 0)
-    assert info["timed_calls"] == 1 and time_s == info["first_call_s"] and "other routes" in info["timing"]
-    assert routes == [[1, 3, 5, 7], [0, 2, 4, 6]]  # the first call's routes
+    outcome = solve_once(problem, "restless", {}, StoppingRule(30.0), 0)
+    info = outcome.info
+    assert info["timed_calls"] == 1 and outcome.solve_time_s == info["first_call_s"]
+    assert "other routes" in info["timing"]
+    assert outcome.routes == [[1, 3, 5, 7], [0, 2, 4, 6]]  # the first call's routes
 
 
 def test_plan_times_its_solve_as_a_benchmark_child_does(tmp_path, test_solvers):
@@ -198,14 +204,14 @@ def test_plan_times_its_solve_as_a_benchmark_child_does(tmp_path, test_solvers):
     from mrtpp.experiments.grid import pending_jobs
     from mrtpp.core.problem import problem_to_dict
 
-    config = small_config([SolverEntry("auction", "auction")], groups=(Group("g", ("T8R2",)),), trials=1)
+    config = small_config([SolverEntry("auction", "auction")], groups=(Group.of("g", instances=["T8R2"]),), trials=1)
     problem = pending_jobs(config, set(), cache_dir=None, workers=1)[0].problem
     path = tmp_path / "problem.json"
     path.write_text(json.dumps(problem_to_dict(problem)))
     planned = plan_problem(path, "auction")
-    _, _, routes, info, _ = solve_once(problem, "auction", {}, 600.0, 0)
-    assert planned.solution.routes == routes and planned.evaluation.feasible
-    assert planned.solution.info["timed_calls"] == info["timed_calls"] == REPEAT_CALLS  # the median of seven
+    child = solve_once(problem, "auction", {}, StoppingRule(600.0), 0)
+    assert planned.solution.routes == child.routes and planned.evaluation.feasible
+    assert planned.solution.info["timed_calls"] == child.info["timed_calls"] == REPEAT_CALLS  # the median of seven
     assert planned.document["solve_time_s"] == planned.solve_time_s <= planned.solution.info["first_call_s"] + 1.0
     restless = plan_problem(path, "restless")  # other routes on a repeated call: the first call alone counts
     info = restless.solution.info
@@ -230,7 +236,7 @@ def test_a_timing_grid_runs_one_solve_at_a_time_unless_told_and_says_so():
 def test_kernels_are_compiled_before_the_first_timed_run(tmp_path, test_solvers):
     # the first warm-up takes 2 s, past the 0.5 s limit plus grace: it must happen outside the runs
     entry = SolverEntry("cold-cache", "cold-cache", {"cache_file": str(tmp_path / "kernels")})
-    config = small_config([entry], groups=(Group("g", ("T8R2",)),), trials=2, time_limit_s=0.5, grace_s=0.5,
+    config = small_config([entry], groups=(Group.of("g", instances=["T8R2"]),), trials=2, time_limit_s=0.5, grace_s=0.5,
                           budget_s=0.1)
     run_grid(config, tmp_path, LocalExecutor(1), workers=1)
     with ResultsStore(tmp_path) as store:
@@ -240,7 +246,7 @@ def test_kernels_are_compiled_before_the_first_timed_run(tmp_path, test_solvers)
 
 @pytest.mark.parametrize("workers", [1, 2])
 def test_every_row_records_how_many_solves_ran_at_once(tmp_path, test_solvers, workers):
-    config = small_config([SolverEntry("sleepy", "sleepy")], groups=(Group("g", ("T8R2",)),), trials=2)
+    config = small_config([SolverEntry("sleepy", "sleepy")], groups=(Group.of("g", instances=["T8R2"]),), trials=2)
     run_grid(config, tmp_path, LocalExecutor(workers), workers=1)
     with ResultsStore(tmp_path) as store:
         assert [r["concurrent_solves"] for r in store.rows()] == [workers, workers]
@@ -249,7 +255,7 @@ def test_every_row_records_how_many_solves_ran_at_once(tmp_path, test_solvers, w
 def test_an_instance_listed_in_two_groups_is_solved_once(tmp_path):
     from mrtpp.experiments.grid import pending_jobs
 
-    config = small_config([SolverEntry("auction", "auction")], groups=(Group("a", ("T8R2",)), Group("b", ("T8R2",))),
-                          trials=2)
+    config = small_config([SolverEntry("auction", "auction")],
+                          groups=(Group.of("a", instances=["T8R2"]), Group.of("b", instances=["T8R2"])), trials=2)
     jobs = pending_jobs(config, set(), cache_dir=None, workers=1)
     assert sorted((job.instance, job.trial) for job in jobs) == [("T8R2", 0), ("T8R2", 1)]

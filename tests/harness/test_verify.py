@@ -11,8 +11,9 @@ from mrtpp.experiments.verify import deterministic_rows, verify
 
 
 def test_stored_runs_rerun_to_the_same_routes_and_a_changed_one_is_caught(tmp_path):
-    config = BenchConfig(name="v", groups=(Group("g", ("T8R2",)),), trials=2, time_limit_s=30.0, grace_s=1.0,
-                         budget_s=0.2, solvers=tuple(SolverEntry(n, n) for n in ("auction", "lrca", "ortools-minmax")))
+    config = BenchConfig(name="v", groups=(Group.of("g", instances=["T8R2"]),), trials=2, time_limit_s=30.0,
+                         grace_s=1.0, budget_s=0.2,
+                         solvers=tuple(SolverEntry(n, n) for n in ("auction", "lrca", "ortools-minmax")))
     run_grid(config, tmp_path, LocalExecutor(2), workers=2)
     with ResultsStore(tmp_path) as store:
         rows = store.rows()

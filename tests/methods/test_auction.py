@@ -11,6 +11,7 @@ from mrtpp.methods.auction import (AuctionSolver, _review, memory_aware_bid, ref
                            run_auction)
 from mrtpp.core.errors import InputError
 from mrtpp.core.problem import Problem, load_problem, validate
+from mrtpp.core.stopping import StoppingRule
 
 from auction_cases import FIXTURES, assignment_violations, fixture, problems, random_problem
 
@@ -24,7 +25,7 @@ def test_reference_mode_returns_the_released_routes(auction_fixture, name):
 @pytest.mark.parametrize("name", FIXTURES)
 def test_default_mode_assigns_every_task_once_within_capacity(auction_fixture, name):
     problem, _ = fixture(auction_fixture, name)
-    solution = AuctionSolver().solve(problem, time_limit=10.0, seed=0)
+    solution = AuctionSolver().solve(problem, stop=StoppingRule(10.0), seed=0)
     assert assignment_violations(problem, solution) == []
     assert solution.info["rounds"] == problem.n_tasks
 

@@ -14,7 +14,9 @@ from mrtpp.core.errors import InputError
 from mrtpp.sources.formats import literature_problem
 from mrtpp.methods.hgs import AuctionHGSSolver
 from mrtpp.methods.local_search import AuctionLSSolver, joined_matrix
+from mrtpp.core.outcome import StopReason
 from mrtpp.core.problem import Problem, Solution, evaluate
+from mrtpp.core.stopping import StoppingRule
 from mrtpp.core.registry import task_solver
 from small_instances import non_metric_problem, route_m
 from auction_cases import fixture
@@ -165,7 +167,7 @@ def test_valid_on_non_metric_instances_and_never_worse_than_its_start(seed, n_ro
         assert result.feasible, result.violations
         assert sorted_desc(result.distances_m) <= sorted_desc(start.distances_m)
         assert result.max_distance_m >= search_bound_m(problem) - 1e-9 * result.max_distance_m
-    assert solution.info["stopped_by"] in ("iterations", "bound")
+    assert solution.outcome.stopped_by in (StopReason.ITERATIONS, StopReason.LOWER_BOUND)
 
 
 def test_own_depots_and_binding_limits_on_a_fixture(auction_fixture):
@@ -198,7 +200,7 @@ def test_same_seed_same_routes():
     first = AuctionHGSSolver(generations=40).solve(problem, seed=3)
     again = AuctionHGSSolver(generations=40).solve(problem, seed=3)
     assert first.routes == again.routes and first.info == again.info
-    assert first.info["stopped_by"] == "iterations" and first.info["generations"] == 40
+    assert first.outcome.stopped_by is StopReason.ITERATIONS and first.info["generations"] == 40
 
 
 def test_the_search_beats_its_start_on_a_literature_instance():
@@ -212,19 +214,19 @@ def test_the_search_beats_its_start_on_a_literature_instance():
 
 def test_a_budget_without_generations_runs_until_it_is_spent():
     problem = literature_problem("mtsp51-m3")  # its bound (the farthest round trip) is far below any tour
-    solution = AuctionHGSSolver(budget_s=0.3).solve(problem, time_limit=10.0, seed=0)
-    assert solution.info["stopped_by"] == "budget" and solution.info["generations"] > 0
+    solution = AuctionHGSSolver().solve(problem, stop=StoppingRule(10.0, 0.3), seed=0)
+    assert solution.outcome.stopped_by is StopReason.BUDGET and solution.info["generations"] > 0
     assert evaluate(problem, solution).feasible
-    capped = AuctionHGSSolver(generations=3, budget_s=5.0).solve(problem, time_limit=10.0, seed=0)
-    assert capped.info["stopped_by"] == "iterations" and capped.info["generations"] == 3
+    capped = AuctionHGSSolver(generations=3).solve(problem, stop=StoppingRule(10.0, 5.0), seed=0)
+    assert capped.outcome.stopped_by is StopReason.ITERATIONS and capped.info["generations"] == 3
     sized = AuctionHGSSolver(generations=400).solve(problem, seed=0)
     assert sized.info["population"] == round(400 / hgs.GENERATIONS_PER_MEMBER)
 
 
 def test_reaching_the_bound_ends_the_search():
     problem = literature_problem("mtsp51-m10")  # its optimum is the farthest task's round trip
-    solution = AuctionHGSSolver(budget_s=5.0).solve(problem, time_limit=10.0, seed=0)
-    assert solution.info["stopped_by"] == "bound"
+    solution = AuctionHGSSolver().solve(problem, stop=StoppingRule(10.0, 5.0), seed=0)
+    assert solution.outcome.stopped_by is StopReason.LOWER_BOUND
     assert evaluate(problem, solution).max_distance_m <= solution.info["search_bound_m"]
 
 
@@ -233,8 +235,8 @@ def test_registered_as_an_anytime_solver():
     assert cls is AuctionHGSSolver and cls.anytime
 
 
-@pytest.mark.parametrize("settings_", [{"generations": -1}, {"generations": 2.5}, {"budget_s": 0.0},
-                                       {"budget_s": "1"}, {"population": 0}, {"offspring": True},
+@pytest.mark.parametrize("settings_", [{"generations": -1}, {"generations": 2.5}, {"budget_s": 1.0},
+                                       {"population": 0}, {"offspring": True},
                                        {"neighbours": 0}, {"restart_after": 0}])
 def test_bad_settings_are_input_errors(settings_):
     with pytest.raises(InputError, match="auction-hgs"):

@@ -9,7 +9,9 @@ from mrtpp.methods import local_search as ls
 from mrtpp.methods.auction import AuctionSolver
 from mrtpp.core.errors import InputError
 from mrtpp.methods.local_search import AuctionLSSolver
+from mrtpp.core.outcome import StopReason
 from mrtpp.core.problem import Solution, evaluate
+from mrtpp.core.stopping import StoppingRule
 from mrtpp.core.registry import task_solver
 from auction_cases import fixture, problems
 
@@ -150,7 +152,7 @@ def test_the_search_returns_a_valid_solution_no_worse_than_the_auction(problem, 
     assert result.feasible or not start.feasible
     assert sorted_desc(result.distances_m) <= sorted_desc(start.distances_m)
     assert solution.info["start_largest_m"] == start.max_distance_m
-    assert solution.info["iterations"] == 20 and solution.info["stopped_by"] == "iterations"
+    assert solution.info["iterations"] == 20 and solution.outcome.stopped_by is StopReason.ITERATIONS
 
 
 @pytest.mark.parametrize("name, lkh3_minmax_60s_m", [("T30R5-s2-exact", None), ("T200R20-s1-exact", 12035.0),
@@ -158,7 +160,7 @@ def test_the_search_returns_a_valid_solution_no_worse_than_the_auction(problem, 
 def test_fixtures_default_search(auction_fixture, name, lkh3_minmax_60s_m):
     problem, _ = fixture(auction_fixture, name)
     start = evaluate(problem, AuctionSolver().solve(problem))
-    solution = AuctionLSSolver().solve(problem, time_limit=600.0, seed=0)
+    solution = AuctionLSSolver().solve(problem, stop=StoppingRule(600.0), seed=0)
     result = evaluate(problem, solution)
     assert result.feasible and result.complete
     assert result.max_distance_m < start.max_distance_m
@@ -171,16 +173,16 @@ def test_same_seed_same_routes(auction_fixture):
     problem, _ = fixture(auction_fixture, "T200R20-s1-exact")
     first = AuctionLSSolver(iterations=50).solve(problem, seed=7)
     again = AuctionLSSolver(iterations=50).solve(problem, seed=7)
-    assert first.routes == again.routes and first.info == again.info
+    assert first.routes == again.routes and first.info == again.info and first.outcome == again.outcome
 
 
 def test_a_budget_without_rounds_runs_until_it_is_spent(auction_fixture):
     problem, _ = fixture(auction_fixture, "T30R5-s2-exact")
-    solution = AuctionLSSolver(budget_s=0.05).solve(problem, time_limit=10.0, seed=0)
-    assert solution.info["stopped_by"] == "budget" and solution.info["iterations"] > 0
+    solution = AuctionLSSolver().solve(problem, stop=StoppingRule(10.0, 0.05), seed=0)
+    assert solution.outcome.stopped_by is StopReason.BUDGET and solution.info["iterations"] > 0
     assert evaluate(problem, solution).feasible
-    capped = AuctionLSSolver(iterations=3, budget_s=5.0).solve(problem, time_limit=10.0, seed=0)
-    assert capped.info["stopped_by"] == "iterations" and capped.info["iterations"] == 3
+    capped = AuctionLSSolver(iterations=3).solve(problem, stop=StoppingRule(10.0, 5.0), seed=0)
+    assert capped.outcome.stopped_by is StopReason.ITERATIONS and capped.info["iterations"] == 3
 
 
 def test_registered_as_an_anytime_solver():
@@ -188,8 +190,8 @@ def test_registered_as_an_anytime_solver():
     assert cls is AuctionLSSolver and cls.anytime
 
 
-@pytest.mark.parametrize("settings_", [{"iterations": -1}, {"iterations": 2.5}, {"budget_s": 0.0},
-                                       {"budget_s": "1"}, {"neighbours": 0}])
+@pytest.mark.parametrize("settings_", [{"iterations": -1}, {"iterations": 2.5}, {"budget_s": 1.0},
+                                       {"neighbours": 0}])
 def test_bad_settings_are_input_errors(settings_):
     with pytest.raises(InputError, match="auction-ls"):
         AuctionLSSolver(**settings_)

@@ -10,6 +10,7 @@ from mrtpp.methods.auction import AuctionSolver
 from mrtpp.sources.costs import build_cost_matrices
 from mrtpp.maps import load_map
 from mrtpp.core.problem import Problem
+from mrtpp.core.stopping import StoppingRule
 from mrtpp.sources.scenario import load_instance
 
 
@@ -20,5 +21,5 @@ def test_paper_example_from_map_to_routes(solver, key, shared_dir):
     m = build_cost_matrices(pmap, instance, "ovs", return_legs="reversed", workers=1, cache_dir=None)
     problem = Problem.from_matrices(instance.name, instance.robots, instance.tasks, m.C_rt, m.C_t, m.C_tr)
     expected = json.loads((shared_dir / "fixtures/auction/paper-example-T100R10-ovs.json").read_text())
-    routes = solver(compat="reference").solve(problem, time_limit=60.0, seed=0).routes
+    routes = solver(compat="reference").solve(problem, stop=StoppingRule(60.0), seed=0).routes
     assert routes == expected["expected"]["reference"][key]["routes"]

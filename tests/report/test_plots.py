@@ -1,6 +1,5 @@
 """Plots of summary tables (mrtpp/report/plots.py): penalties off the gap axis, solvers side by side."""
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
@@ -97,34 +96,28 @@ def test_penalties_do_not_stretch_the_gap_axis():
 def test_groups_figure_has_a_titled_row_per_group_and_no_hidden_solvers():
     table = table1_like()
     fig = groups_figure(table, "table1")
-    try:
-        gap_axes = axes_by_label(fig, "gap to best-known")
-        assert len(gap_axes) == 2
-        for ax, group in zip(gap_axes, ("Fixed Number of Tasks", "Fixed Number of Robots")):
-            assert ax.get_ylim() == pytest.approx(gap_limits(gap_panel_data(table[table["group"] == group])))
-            assert ax.get_ylim()[1] < 10
-        titles = [ax.get_title() for ax in axes_by_label(fig, "solve time")]
-        assert titles == ["Fixed Number of Tasks", "Fixed Number of Robots"]
-        assert "table1" in fig.get_suptitle() and "instances" not in " ".join(titles)
-        assert axes_by_label(fig, "solve time")[0].get_yscale() == "log"
-        time_ax = axes_by_label(fig, "solve time")[0]
-        xs = np.concatenate([np.asarray(line.get_xdata(), dtype=float) for line in time_ax.get_lines()
-                             if line.get_marker() in ("o", "X", "v")])
-        assert len(np.unique(np.round(xs, 9))) == len(xs) == 3 * len(SOLVERS)
-    finally:
-        plt.close(fig)
+    gap_axes = axes_by_label(fig, "gap to best-known")
+    assert len(gap_axes) == 2
+    for ax, group in zip(gap_axes, ("Fixed Number of Tasks", "Fixed Number of Robots")):
+        assert ax.get_ylim() == pytest.approx(gap_limits(gap_panel_data(table[table["group"] == group])))
+        assert ax.get_ylim()[1] < 10
+    titles = [ax.get_title() for ax in axes_by_label(fig, "solve time")]
+    assert titles == ["Fixed Number of Tasks", "Fixed Number of Robots"]
+    assert "table1" in fig.get_suptitle() and "instances" not in " ".join(titles)
+    assert axes_by_label(fig, "solve time")[0].get_yscale() == "log"
+    time_ax = axes_by_label(fig, "solve time")[0]
+    xs = np.concatenate([np.asarray(line.get_xdata(), dtype=float) for line in time_ax.get_lines()
+                         if line.get_marker() in ("o", "X", "v")])
+    assert len(np.unique(np.round(xs, 9))) == len(xs) == 3 * len(SOLVERS)
 
 
 def test_one_instance_grid_names_solvers_on_the_axis():
     table = table1_like().query("instance == 'T500R50'").assign(group="")
     fig = groups_figure(table, "bench-T500R50")
-    try:
-        gap_ax = axes_by_label(fig, "gap to")[0]
-        assert [t.get_text() for t in gap_ax.get_xticklabels()] == list(SOLVERS[:2]) + ["cbba", "milp-lkh3",
-                                                                                       "lkh3", "ortools"]
-        assert axes_by_label(fig, "solve time")[0].get_title() == "T500R50"
-    finally:
-        plt.close(fig)
+    gap_ax = axes_by_label(fig, "gap to")[0]
+    assert [t.get_text() for t in gap_ax.get_xticklabels()] == list(SOLVERS[:2]) + ["cbba", "milp-lkh3",
+                                                                                   "lkh3", "ortools"]
+    assert axes_by_label(fig, "solve time")[0].get_title() == "T500R50"
 
 
 def test_one_instance_groups_share_rows_and_wide_groups_stay_one_above_the_other():
@@ -135,12 +128,9 @@ def test_one_instance_groups_share_rows_and_wide_groups_stay_one_above_the_other
                          for k in range(10) for solver in ("auction", "lrca")], columns=COLUMNS)
     for table, columns in ((families, 3), (table1_like(), 2), (wide, 1)):
         fig = groups_figure(table, "grid")
-        try:
-            lefts = {round(ax.get_position().x0, 3) for ax in axes_by_label(fig, "solve time")}
-            assert len(lefts) == columns
-            assert len(axes_by_label(fig, "gap to")) == table["group"].nunique()
-        finally:
-            plt.close(fig)
+        lefts = {round(ax.get_position().x0, 3) for ax in axes_by_label(fig, "solve time")}
+        assert len(lefts) == columns
+        assert len(axes_by_label(fig, "gap to")) == table["group"].nunique()
 
 
 def test_tradeoff_shows_the_smallest_and_largest_instance_of_each_group():
@@ -148,20 +138,17 @@ def test_tradeoff_shows_the_smallest_and_largest_instance_of_each_group():
     assert tradeoff_instances(table) == [("Fixed Number of Tasks", "T100R50"), ("Fixed Number of Tasks", "T200R60"),
                                          ("Fixed Number of Robots", "T150R50"), ("Fixed Number of Robots", "T500R50")]
     fig = tradeoff_figure(table, "table1")
-    try:
-        mains = axes_by_label(fig, "largest route [km]")
-        assert len(mains) == 4
-        for ax in mains:
-            low, high = ax.get_ylim()
-            assert ax.get_xscale() == "log"
-            assert low < 12.0 and 12.9 < high < 14.0
-            assert {h.get_ydata()[0] for h in ax.get_lines() if len(h.get_xdata()) == 2} >= {12.0, 12.2}
-        names = {t.get_text() for ax in mains for t in ax.texts}
-        assert {"auction", "lrca", "cbba", "milp-lkh3"} <= names
-        strip_notes = " ".join(t.get_text() for ax in axes_by_label(fig, "failed") for t in ax.texts)
-        assert "lkh3 30.0 km, 1/1 fail" in strip_notes and "ortools 17.0 km, 3/3 inf." in strip_notes
-    finally:
-        plt.close(fig)
+    mains = axes_by_label(fig, "largest route [km]")
+    assert len(mains) == 4
+    for ax in mains:
+        low, high = ax.get_ylim()
+        assert ax.get_xscale() == "log"
+        assert low < 12.0 and 12.9 < high < 14.0
+        assert {h.get_ydata()[0] for h in ax.get_lines() if len(h.get_xdata()) == 2} >= {12.0, 12.2}
+    names = {t.get_text() for ax in mains for t in ax.texts}
+    assert {"auction", "lrca", "cbba", "milp-lkh3"} <= names
+    strip_notes = " ".join(t.get_text() for ax in axes_by_label(fig, "failed") for t in ax.texts)
+    assert "lkh3 30.0 km, 1/1 fail" in strip_notes and "ortools 17.0 km, 3/3 inf." in strip_notes
 
 
 def test_plots_are_written_and_not_empty(tmp_path):

@@ -19,7 +19,8 @@ def stored_row(instance: str, solver: str, config: BenchConfig) -> dict:
 
 
 def test_an_instance_in_two_groups_keeps_its_place_in_each():
-    config = BenchConfig(name="order", groups=(Group("tasks", FIXED_TASKS), Group("robots", FIXED_ROBOTS)),
+    config = BenchConfig(name="order", groups=(Group.of("tasks", instances=list(FIXED_TASKS)),
+                                               Group.of("robots", instances=list(FIXED_ROBOTS))),
                          solvers=(SolverEntry("auction", "auction"), SolverEntry("lkh3", "lkh3")), trials=1)
     stored = [stored_row(i, s, config) for i in reversed(FIXED_TASKS + FIXED_ROBOTS[::2]) for s in ("lkh3", "auction")]
     table = summarise(grid_rows(config, stored), ["auction", "lkh3"], config.group_instances())
@@ -31,14 +32,15 @@ def test_an_instance_in_two_groups_keeps_its_place_in_each():
 
 
 def test_without_the_grid_instances_go_by_tasks_then_robots():
-    config = BenchConfig(name="order", groups=(Group("tasks", FIXED_TASKS),),
+    config = BenchConfig(name="order", groups=(Group.of("tasks", instances=list(FIXED_TASKS)),),
                          solvers=(SolverEntry("auction", "auction"),), trials=1)
     table = summarise(grid_rows(config, [stored_row(i, "auction", config) for i in FIXED_TASKS]))
     assert list(table["instance"]) == ["T100R50", "T200R40", "T200R50", "T200R60"]
 
 
 def test_the_overall_line_counts_an_instance_in_two_groups_once():
-    config = BenchConfig(name="overall", groups=(Group("tasks", ("T200R40", "T200R50")), Group("robots", ("T200R50",))),
+    config = BenchConfig(name="overall", groups=(Group.of("tasks", instances=["T200R40", "T200R50"]),
+                                                 Group.of("robots", instances=["T200R50"])),
                          solvers=(SolverEntry("auction", "auction"), SolverEntry("lkh3", "lkh3")), trials=1)
     stored = []
     for instance, auction_s, lkh3_m in (("T200R40", 1.0, 3000.0), ("T200R50", 3.0, 5000.0)):
@@ -61,7 +63,7 @@ def test_the_overall_line_counts_an_instance_in_two_groups_once():
 
 
 def test_the_end_of_run_summary_has_a_row_per_instance_and_solver_and_the_grid_totals():
-    config = BenchConfig(name="end", groups=(Group("g", ("T200R50", "T200R40")),),
+    config = BenchConfig(name="end", groups=(Group.of("g", instances=["T200R50", "T200R40"]),),
                          solvers=(SolverEntry("auction", "auction"), SolverEntry("lkh3", "lkh3")), trials=1)
     stored = [{**stored_row("T200R40", "lkh3", config), "status": "timeout"},
               stored_row("T200R40", "auction", config),

@@ -80,7 +80,7 @@ def test_bench_jobs_built_on_the_cluster_equal_local_ones(cluster):
     from mrtpp.harness.executors import DaskExecutor, LocalExecutor
     from mrtpp.experiments.grid import pending_jobs
 
-    config = replace(load_config("bench"), groups=(Group("", ("T20R3",)),), trials=1,
+    config = replace(load_config("bench"), groups=(Group.of("", instances=["T20R3"]),), trials=1,
                      solvers=(SolverEntry("auction", "auction"),))
     executor = DaskExecutor(cluster.scheduler_address)
     try:

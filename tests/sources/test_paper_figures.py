@@ -100,8 +100,8 @@ ESTIMATE_PER_SOLVER = {"ortools": 966.43, "lkh3": 1172.75, "milp-lkh3": 611.6999
 
 def estimate_config() -> BenchConfig:
     """T200R50 in Table I's second group (its first group's times answer), T500R50, and one instance the paper lacks."""
-    return BenchConfig(name="est", groups=(Group("Fixed Number of Robots", ("T200R50", "T500R50")),
-                                           Group("g", ("T8R2", "T100R50"))),
+    return BenchConfig(name="est", groups=(Group.of("Fixed Number of Robots", instances=["T200R50", "T500R50"]),
+                                           Group.of("g", instances=["T8R2", "T100R50"])),
                        solvers=tuple(SolverEntry(n, n) for n in ESTIMATE_PER_SOLVER), trials=2,
                        time_limit_s=610.0, grace_s=1.0, budget_s=1.0)
 

@@ -99,9 +99,10 @@ def test_the_attribution_counts_solver_labels_without_settings():
 
 
 def small_config(**changes) -> BenchConfig:
-    config = BenchConfig(name="t", groups=(Group("g", ("T8R2",)),), trials=2, time_limit_s=30.0, grace_s=1.0,
-                         budget_s=1.0, solvers=(SolverEntry("auction", "auction"), SolverEntry("lrca", "lrca"),
-                                                SolverEntry("cbba", "cbba")))
+    config = BenchConfig(name="t", groups=(Group.of("g", instances=["T8R2"]),), trials=2, time_limit_s=30.0,
+                         grace_s=1.0, budget_s=1.0,
+                         solvers=(SolverEntry("auction", "auction"), SolverEntry("lrca", "lrca"),
+                                  SolverEntry("cbba", "cbba")))
     return replace(config, **changes)
 
 

@@ -12,6 +12,7 @@ from mrtpp.store.best_known import (BestKnown, Published, load_best_known, load_
                               reference_lengths)
 from mrtpp.core.data import SCENARIO_DIR
 from mrtpp.core.errors import InputError
+from mrtpp.sources.formats import read_problem
 from cli_runner import mrtpp
 
 LITERATURE = SCENARIO_DIR / "literature"
@@ -97,7 +98,8 @@ def test_a_tsplib_file_is_a_problem_source_with_the_groups_read_options(tmp_path
                     f'[[groups]]\nname = "g"\nproblems = ["{tsp}"]\nread = {{ robots = 2 }}\n'
                     '[[solvers]]\nname = "auction"\n')
     config = load_config(path)
-    problem = config.groups[0].read_problem(config.groups[0].problems[0])
+    source = config.groups[0].sources[0]
+    problem = read_problem(source.paths[0], source.read)
     assert problem.n_robots == 2 and problem.n_tasks == 4
     run = mrtpp("reproduce", path, "--results", tmp_path / "r", "--workers", 1, "--best-known", tmp_path / "bk.json")
     assert run.returncode == 0, run.stderr

@@ -4,7 +4,8 @@ import json
 
 import pytest
 
-from mrtpp.store.records import RECORD_KEYS, StudyInfo, record_key
+from mrtpp.experiments.anytime import RECORD_KEYS
+from mrtpp.store.records import StudyInfo, record_key
 from mrtpp.store.results import ResultsStore
 from mrtpp.store.upgrade import upgrade_folder
 from mrtpp.core.errors import InputError
@@ -33,17 +34,19 @@ RECORDS = [
 ]
 
 
-def test_keys_name_the_fields_of_each_kind():
-    assert record_key(RECORDS[1]) != record_key(RECORDS[2]) != record_key(RECORDS[3])
-    assert json.loads(record_key(RECORDS[0])) == ["anytime"]
-    assert set(RECORD_KEYS) >= {"provenance", "matrix", "problem", "solve", "skipped", "pairs", "queries"}
+def test_keys_name_the_fields_the_study_declares_for_each_kind():
+    assert record_key(RECORDS[1], RECORD_KEYS) != record_key(RECORDS[2], RECORD_KEYS) != record_key(RECORDS[3],
+                                                                                                  RECORD_KEYS)
+    assert json.loads(record_key(RECORDS[0], RECORD_KEYS)) == ["anytime"]
+    assert json.loads(record_key(RECORDS[1], RECORD_KEYS)) == ["anytime", "T200R20", "auction", None, None, 0,
+                                                               "d52982a8895eea0f"]  # the stored keys' layout
     with pytest.raises(ValueError):
-        record_key({"kind": "mystery"})
+        record_key({"kind": "mystery"}, RECORD_KEYS)
 
 
 def test_records_are_committed_at_once_resumed_in_order_and_replaced_by_key(tmp_path):
     with ResultsStore(tmp_path) as store:
-        records = store.study_records("anytime")
+        records = store.study_records("anytime", RECORD_KEYS)
         for record in RECORDS:
             records.add(record)
         records.add({**RECORDS[1], "max_distance_m": 119.0})  # same key: replaces

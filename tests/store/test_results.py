@@ -20,8 +20,9 @@ from repo_paths import REPO
 
 
 def small_config(**changes) -> BenchConfig:
-    config = BenchConfig(name="test", groups=(Group("g", ("T6R2",)),), solvers=(SolverEntry("auction", "auction"),),
-                         trials=1, time_limit_s=30.0, grace_s=1.0, budget_s=1.0)
+    config = BenchConfig(name="test", groups=(Group.of("g", instances=["T6R2"]),),
+                         solvers=(SolverEntry("auction", "auction"),), trials=1, time_limit_s=30.0, grace_s=1.0,
+                         budget_s=1.0)
     return replace(config, **changes)
 
 
@@ -209,9 +210,9 @@ def test_numpy_values_in_a_solvers_info_are_stored_as_plain_json(tmp_path):
 
 def test_a_run_of_some_solvers_or_fewer_trials_extends_the_stored_grid(tmp_path):
     whole = small_config(solvers=(SolverEntry("auction", "auction"), SolverEntry("lrca", "lrca")), trials=3,
-                         groups=(Group("g", ("T6R2", "T8R2")),))
+                         groups=(Group.of("g", instances=["T6R2", "T8R2"]),))
     part = small_config(solvers=(SolverEntry("lrca", "lrca"), SolverEntry("auction-ls", "auction-ls")), trials=1,
-                        groups=(Group("g", ("T8R2", "T10R2")), Group("h", ("T6R3",))))
+                        groups=(Group.of("g", instances=["T8R2", "T10R2"]), Group.of("h", instances=["T6R3"])))
     with ResultsStore(tmp_path) as store:
         store.claim_grid("g", config_to_dict(whole), whole.identity())
         assert store.claim_grid("g", config_to_dict(part), part.identity()) == "g"

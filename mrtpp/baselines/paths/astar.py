@@ -1,6 +1,7 @@
 """A* on an 8-connected occupancy grid (Hart, Nilsson, Raphael 1968): a Fig. 3 baseline (Section V-A).
 
-The grid, the start/goal rule, the time limit and the smoothing are those of :mod:`mrtpp.baselines.paths.grid`.
+The grid, the start/goal rule and the smoothing are those of :mod:`mrtpp.baselines.paths.grid`, the
+open list, the loop and the time limit those of :mod:`mrtpp.baselines.paths.grid_search`.
 The search is textbook A* with the octile heuristic (admissible and consistent on this grid, so a cell
 is expanded at most once and never reopened), an indexed binary heap with decrease-key, and ties in
 ``f`` broken towards the smaller heuristic (the deeper cell). Its raw path is every cell from the
@@ -11,79 +12,48 @@ Complexity: ``O(N log N)`` for ``N`` expanded cells, at most every free cell of 
 
 from __future__ import annotations
 
-from numba import njit
 
-from mrtpp.baselines.paths.grid import (
-    DCOL,
-    DROW,
-    EXHAUSTED,
-    FOUND,
-    RUNNING,
-    SQRT2,
-    GridPlanner,
-    GridSearch,
-    heap_pop,
-    relax,
-)
+from mrtpp.baselines.paths.grid import GridPlanner
+from mrtpp.baselines.paths.grid_search import SQRT2, GridSearch, next_node, open_neighbour, relax, search_kernel
 
 
-@njit(cache=True)
-def astar_step(budget, free, nx, ny, state, g, parent, seen, closed, heap, heap_f, heap_h, pos):
-    """Expand cells until ``budget`` neighbour cells were examined (8 per expansion, counted in ``state[5]``).
+@search_kernel
+def astar_successors(cur, free, nx, ny, state, g, parent, seen, closed, heap, heap_f, heap_h, pos) -> int:
+    """Relax the open neighbours of ``cur``, a straight step costing 1 and a diagonal one ``sqrt(2)``;
+    returns the cells examined (8)."""
+    row = cur // nx
+    col = cur % nx
+    g_cur = g[cur]
+    for k in range(8):
+        nb = open_neighbour(row, col, k, free, nx, ny, closed, state[0])
+        if nb >= 0:
+            relax(nb, cur, g_cur + (SQRT2 if k >= 4 else 1.0), nx, state, g, parent, seen, heap, heap_f, heap_h,
+                  pos)
+    return 8
 
-    Returns RUNNING, FOUND (goal popped) or EXHAUSTED (queue empty).
-    """
-    stamp = state[0]
-    goal = state[3]
-    examined = 0
-    while state[1] > 0:
-        if examined >= budget:
-            return RUNNING
-        cur = heap_pop(state, heap, heap_f, heap_h, pos)
-        if cur == goal:
-            return FOUND
-        closed[cur] = stamp
-        examined += 8
-        state[4] += 8
-        state[5] += 1
-        row = cur // nx
-        col = cur % nx
-        g_cur = g[cur]
-        for k in range(8):
-            r = row + DROW[k]
-            c = col + DCOL[k]
-            if r < 0 or r >= ny or c < 0 or c >= nx:
-                continue
-            nb = r * nx + c
-            if not free[nb] or closed[nb] == stamp:
-                continue
-            if k >= 4:
-                if not (free[row * nx + c] and free[r * nx + col]):
-                    continue
-                step = SQRT2
-            else:
-                step = 1.0
-            relax(nb, cur, g_cur + step, goal, nx, stamp, state, g, parent, seen, heap, heap_f, heap_h, pos)
-    return EXHAUSTED
+
+@search_kernel
+def astar_step(budget, free, nx, ny, state, g, parent, seen, closed, heap, heap_f, heap_h, pos) -> int:
+    """Expand cells until ``budget`` neighbour cells were examined; RUNNING, FOUND or EXHAUSTED."""
+    until = state[4] + budget
+    while True:
+        cur = next_node(until, state, closed, heap, heap_f, heap_h, pos)
+        if cur < 0:
+            return cur
+        state[4] += astar_successors(cur, free, nx, ny, state, g, parent, seen, closed, heap, heap_f, heap_h, pos)
 
 
 class AStarSearch(GridSearch):
-    """Resumable A* over a flat free-cell array (see :class:`~mrtpp.baselines.paths.grid.GridSearch`)."""
+    """Resumable A* over a flat free-cell array (see :class:`~mrtpp.baselines.paths.grid_search.GridSearch`)."""
 
     def _step(self, budget: int) -> int:
-        return int(astar_step(budget, self.free, self.nx, self.ny, self.state, self.g, self.parent,
-                              self.seen, self.closed, self.heap, self.heap_f, self.heap_h, self.pos))
+        return int(astar_step(budget, self.free, self.nx, self.ny, *self.arrays))
 
 
 class AStarPlanner(GridPlanner):
     """A* on the grid of the collision polygons, then the shared smoothing (registry ``astar``).
 
-    Parameters
-    ----------
-    pmap : a map with ``.obstacles`` and ``.bounds``.
-    robot_radius_m : robot disc radius in metres.
-    resolution_m : grid cell side in metres (the paper: 0.25 small, 0.5 medium, 5 large).
-    time_limit_ms : per-query limit in milliseconds; a query past it returns None.
+    Parameters: those of :class:`~mrtpp.baselines.paths.grid.GridPlanner`.
     """
 
     name = "astar"

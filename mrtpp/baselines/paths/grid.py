@@ -1,4 +1,5 @@
-"""Shared machinery of the grid planners A* and JPS (the paper's Fig. 3 baselines, Section V-A).
+"""The grid, start/goal rule and ``plan`` of the grid planners A*, JPS and Neural A* (the paper's Fig. 3
+baselines, Section V-A).
 
 The grid
     An 8-connected occupancy grid over the map bounds at ``resolution_m`` (the paper: 0.25 m small,
@@ -19,12 +20,9 @@ Start and goal
     goal is joined the same way. The raw path is ``start, cell centres..., goal``; it then goes through
     the shared :func:`~mrtpp.planning.smoothing.shortcut` against the collision polygons.
 
-Time limit (the paper's 1499.99 ms rule)
-    numba code cannot read the clock, so a search runs in chunks: the kernel returns to Python after
-    about :data:`CHUNK_CELLS` cells of work (cells examined: 8 per A* expansion, every cell a JPS jump
-    scans), Python reads ``time.perf_counter`` and stops the query when ``time_limit_ms`` has passed
-    (``plan`` returns None). A query therefore overruns its limit by at most one chunk, measured at
-    about 2 ms for A* and 1 ms for JPS on the large map's 1230 x 810 grid.
+Search and time limit (the paper's 1499.99 ms rule)
+    The search all grid planners share, with its clock reads between chunks of work, is
+    :mod:`mrtpp.baselines.paths.grid_search`; a query past ``time_limit_ms`` fails (``plan`` returns None).
 """
 
 from __future__ import annotations
@@ -36,6 +34,7 @@ from typing import Sequence
 import numpy as np
 from numba import njit
 
+from mrtpp.baselines.paths.grid_search import GridSearch
 from mrtpp.maps.geometry import segment_hits_any_edge
 from mrtpp.maps import rasterise
 from mrtpp.planning.base import Path, PathPlannerBase
@@ -47,127 +46,6 @@ DEFAULT_TIME_LIMIT_MS = 1499.99
 
 ATTACH_RADIUS_CELLS = 2
 """How far (in rows and columns) a start or goal in a blocked cell may look for a free cell to join."""
-
-CHUNK_CELLS = 20_000
-"""Cells of search work between two clock reads."""
-
-RUNNING = 0
-FOUND = 1
-EXHAUSTED = 2
-SQRT2 = math.sqrt(2.0)
-
-# Neighbour offsets: 4 straight moves, then 4 diagonal ones.
-DROW = np.array([0, 1, 0, -1, 1, 1, -1, -1], dtype=np.int64)
-DCOL = np.array([1, 0, -1, 0, 1, -1, -1, 1], dtype=np.int64)
-
-
-@njit(cache=True)
-def octile_cells(a: int, b: int, nx: int) -> float:
-    """Octile distance in cells between flat cell indices ``a`` and ``b`` of a grid ``nx`` wide."""
-    dr = abs(a // nx - b // nx)
-    dc = abs(a % nx - b % nx)
-    return float(max(dr, dc) - min(dr, dc)) + SQRT2 * float(min(dr, dc))
-
-
-@njit(cache=True)
-def heap_less(i: int, j: int, heap_f: np.ndarray, heap_h: np.ndarray) -> bool:
-    """Order of heap slots: smaller ``f`` first, then smaller ``h`` (the deeper node)."""
-    return heap_f[i] < heap_f[j] or (heap_f[i] == heap_f[j] and heap_h[i] < heap_h[j])
-
-
-@njit(cache=True)
-def _heap_swap(i, j, heap, heap_f, heap_h, pos):
-    ci = heap[i]
-    cj = heap[j]
-    heap[i] = cj
-    heap[j] = ci
-    pos[cj] = i
-    pos[ci] = j
-    fi = heap_f[i]
-    heap_f[i] = heap_f[j]
-    heap_f[j] = fi
-    hi = heap_h[i]
-    heap_h[i] = heap_h[j]
-    heap_h[j] = hi
-
-
-@njit(cache=True)
-def heap_sift_up(i: int, heap, heap_f, heap_h, pos) -> None:
-    """Move slot ``i`` of the indexed binary heap up until its parent is not larger."""
-    while i > 0:
-        parent = (i - 1) // 2
-        if not heap_less(i, parent, heap_f, heap_h):
-            break
-        _heap_swap(i, parent, heap, heap_f, heap_h, pos)
-        i = parent
-
-
-@njit(cache=True)
-def heap_push_or_decrease(cell: int, f: float, h: float, state, heap, heap_f, heap_h, pos) -> None:
-    """Insert ``cell`` with key ``(f, h)``, or lower its key when ``pos[cell] >= 0`` (already queued).
-
-    ``state[1]`` is the heap size; ``pos[cell]`` is the cell's slot, -1 when it is not queued.
-    """
-    i = pos[cell]
-    if i < 0:
-        i = state[1]
-        state[1] += 1
-        heap[i] = cell
-        pos[cell] = i
-    heap_f[i] = f
-    heap_h[i] = h
-    heap_sift_up(i, heap, heap_f, heap_h, pos)
-
-
-@njit(cache=True)
-def relax(cell, cur, g_new, goal, nx, stamp, state, g, parent, seen, heap, heap_f, heap_h, pos) -> None:
-    """Reach ``cell`` from ``cur`` at cost ``g_new``: keep it if it improves ``cell`` and queue it (A*, JPS)."""
-    if seen[cell] == stamp and not g_new < g[cell]:
-        return
-    seen[cell] = stamp
-    g[cell] = g_new
-    parent[cell] = cur
-    h = octile_cells(cell, goal, nx)
-    heap_push_or_decrease(cell, g_new + h, h, state, heap, heap_f, heap_h, pos)
-
-
-@njit(cache=True)
-def heap_pop(state, heap, heap_f, heap_h, pos) -> int:
-    """Remove and return the cell with the smallest key (the heap must not be empty)."""
-    top = heap[0]
-    pos[top] = -1
-    state[1] -= 1
-    size = state[1]
-    if size > 0:
-        last = heap[size]
-        heap[0] = last
-        heap_f[0] = heap_f[size]
-        heap_h[0] = heap_h[size]
-        pos[last] = 0
-        i = 0
-        while True:
-            left = 2 * i + 1
-            if left >= size:
-                break
-            child = left
-            if left + 1 < size and heap_less(left + 1, left, heap_f, heap_h):
-                child = left + 1
-            if not heap_less(child, i, heap_f, heap_h):
-                break
-            _heap_swap(i, child, heap, heap_f, heap_h, pos)
-            i = child
-    return top
-
-
-@njit(cache=True)
-def search_begin(state, g, parent, seen, heap, heap_f, heap_h, pos, nx) -> None:
-    """Queue the start cell ``state[2]`` of a new query (stamp ``state[0]``, goal ``state[3]``)."""
-    start = state[2]
-    h = octile_cells(start, state[3], nx)
-    seen[start] = state[0]
-    g[start] = 0.0
-    parent[start] = -1
-    heap_push_or_decrease(start, h, h, state, heap, heap_f, heap_h, pos)
 
 
 @njit(cache=True)
@@ -257,99 +135,6 @@ class OccupancyGridModel:
         ))
 
 
-class GridSearch:
-    """A resumable best-first search over an :class:`OccupancyGridModel`'s flat ``free`` array.
-
-    Subclasses (A*, JPS) provide ``_step(budget) -> RUNNING | FOUND | EXHAUSTED``, which expands nodes
-    until about ``budget`` cells of work were done, counts them in ``state[5]`` (:attr:`expansions`)
-    and leaves each node's predecessor in ``parent`` and its path length in cells in ``g``. State arrays are
-    allocated once per grid; a query stamp marks which entries belong to the current query, so nothing
-    is cleared between queries.
-
-    Parameters
-    ----------
-    free : (ny * nx,) uint8 free-cell flags, row-major.
-    nx, ny : grid size.
-    """
-
-    def __init__(self, free: np.ndarray, nx: int, ny: int) -> None:
-        self.free = np.ascontiguousarray(free, dtype=np.uint8).reshape(-1)
-        if self.free.size != nx * ny:
-            raise ValueError(f"free has {self.free.size} cells, expected {nx} x {ny}")
-        self.nx, self.ny = int(nx), int(ny)
-        n = self.free.size
-        self.g = np.zeros(n)
-        self.parent = np.full(n, -1, dtype=np.int32)
-        self.seen = np.zeros(n, dtype=np.int32)
-        self.closed = np.zeros(n, dtype=np.int32)
-        self.heap = np.zeros(n, dtype=np.int32)
-        self.heap_f = np.zeros(n)
-        self.heap_h = np.zeros(n)
-        self.pos = np.full(n, -1, dtype=np.int32)
-        # state: query stamp, heap size, start, goal, work counter, expansions
-        self.state = np.zeros(6, dtype=np.int64)
-
-    def _new_query(self, start: int, goal: int) -> None:
-        if self.state[0] >= np.iinfo(np.int32).max - 1:
-            self.seen[:] = 0
-            self.closed[:] = 0
-            self.state[0] = 0
-        self.pos[self.heap[: self.state[1]]] = -1
-        self.state[0] += 1
-        self.state[1] = 0
-        self.state[2] = start
-        self.state[3] = goal
-        self.state[4] = 0
-        self.state[5] = 0
-
-    def search(self, start: int, goal: int, deadline_s: float = math.inf):
-        """Shortest cell path from ``start`` to ``goal`` (flat indices of free cells).
-
-        Parameters
-        ----------
-        start, goal : flat cell indices.
-        deadline_s : ``time.perf_counter()`` value after which the search gives up.
-
-        Returns
-        -------
-        ``(nodes, cost_cells)``: the node chain (every cell for A*, the jump points for JPS) and its
-        length in cells; ``None`` when no path exists; ``"timeout"`` when the deadline passed.
-        """
-        if not (self.free[start] and self.free[goal]):
-            return None
-        self._new_query(start, goal)
-        search_begin(self.state, self.g, self.parent, self.seen, self.heap, self.heap_f, self.heap_h,
-                     self.pos, self.nx)
-        while True:
-            status = self._step(CHUNK_CELLS)
-            if status == FOUND:
-                return self._chain(), float(self.g[goal])
-            if status == EXHAUSTED:
-                return None
-            if time.perf_counter() > deadline_s:
-                return "timeout"
-
-    @property
-    def work_cells(self) -> int:
-        """Cells of work the last search did (8 per A* expansion, JPS: cells its jumps scanned)."""
-        return int(self.state[4])
-
-    @property
-    def expansions(self) -> int:
-        """Nodes the last search expanded (popped and not the goal: cells for A*, jump points for JPS)."""
-        return int(self.state[5])
-
-    def _step(self, budget: int) -> int:
-        raise NotImplementedError
-
-    def _chain(self) -> np.ndarray:
-        """Parent chain from the goal back to the start, returned start first."""
-        chain = [int(self.state[3])]
-        while chain[-1] != self.state[2]:
-            chain.append(int(self.parent[chain[-1]]))
-        return np.array(chain[::-1], dtype=np.int64)
-
-
 class GridPlanner(PathPlannerBase):
     """Common ``plan`` of the grid planners: grid, start/goal attachment, search, shared smoothing.
 
@@ -357,8 +142,10 @@ class GridPlanner(PathPlannerBase):
     ----------
     pmap : a map with ``.obstacles`` and ``.bounds``.
     robot_radius_m : robot disc radius in metres.
-    resolution_m : grid cell side in metres; default :func:`default_resolution_m`.
-    time_limit_ms : per-query limit; a query past it returns None (the paper's failure rule).
+    resolution_m : grid cell side in metres (the paper: 0.25 small, 0.5 medium, 5 large); default
+        :func:`default_resolution_m`.
+    time_limit_ms : per-query limit in milliseconds; a query past it returns None (the paper's failure
+        rule).
 
     Attributes
     ----------
@@ -401,6 +188,10 @@ class GridPlanner(PathPlannerBase):
         g = self.grid.attach(goal, self.model)
         if s < 0 or g < 0:
             return None
+        return self._search(s, g, deadline_s)
+
+    def _search(self, s: int, g: int, deadline_s: float):
+        """Search between the attached cells ``s`` and ``g``; the result of :meth:`cell_path`."""
         result = self.searcher.search(s, g, deadline_s)
         self.last_expansions = self.searcher.expansions
         return result

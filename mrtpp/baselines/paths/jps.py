@@ -2,8 +2,9 @@
 
 JPS is A* over *jump points* only: from a node it scans straight and diagonal lines of free cells and
 stops at the goal or at a cell with a forced neighbour; the cells in between are never queued. Its
-costs equal A*'s on the same grid (both are optimal there). The grid, the start/goal rule, the time
-limit and the smoothing are those of :mod:`mrtpp.baselines.paths.grid`; the heuristic is octile.
+costs equal A*'s on the same grid (both are optimal there). The grid, the start/goal rule and the
+smoothing are those of :mod:`mrtpp.baselines.paths.grid`, the open list, the loop and the time limit
+those of :mod:`mrtpp.baselines.paths.grid_search`; the heuristic is octile.
 
 The pruning rules below are derived for the grid used here (no corner cutting: a diagonal move needs
 both cells it passes between free), which differs from the paper's grid model:
@@ -27,28 +28,17 @@ paper's pipeline smooths each planner's own raw path. :meth:`JPSSearch.expand` g
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from mrtpp.baselines.paths.grid import (
-    DCOL,
-    DROW,
-    EXHAUSTED,
-    FOUND,
-    RUNNING,
-    GridPlanner,
-    GridSearch,
-    heap_pop,
-    octile_cells,
-    relax,
-)
+from mrtpp.baselines.paths.grid import GridPlanner
+from mrtpp.baselines.paths.grid_search import DCOL, DROW, GridSearch, next_node, octile_cells, relax, search_kernel
 
 
-@njit(cache=True)
+@search_kernel
 def _free(free, nx, ny, r, c):
     return 0 <= r < ny and 0 <= c < nx and free[r * nx + c] != 0
 
 
-@njit(cache=True)
+@search_kernel
 def _jump_straight(free, nx, ny, row, col, dr, dc, goal):
     """Scan from ``(row, col)`` along a straight direction: (jump point or -1, cells scanned)."""
     r = row
@@ -73,7 +63,7 @@ def _jump_straight(free, nx, ny, row, col, dr, dc, goal):
                     return cell, scanned
 
 
-@njit(cache=True)
+@search_kernel
 def _jump(free, nx, ny, row, col, dr, dc, goal):
     """Scan from ``(row, col)`` in direction ``(dr, dc)``: (jump point or -1, cells scanned)."""
     if dr == 0 or dc == 0:
@@ -101,12 +91,12 @@ def _jump(free, nx, ny, row, col, dr, dc, goal):
             return cell, scanned
 
 
-@njit(cache=True)
+@search_kernel
 def _sign(v):
     return (v > 0) - (v < 0)
 
 
-@njit(cache=True)
+@search_kernel
 def _directions(free, nx, ny, cur, par, out):
     """Pruned successor directions of ``cur`` reached from ``par`` (-1 at the start); returns the count."""
     row = cur // nx
@@ -149,41 +139,45 @@ def _directions(free, nx, ny, cur, par, out):
     return n
 
 
-@njit(cache=True)
-def jps_step(budget, free, nx, ny, state, g, parent, seen, closed, heap, heap_f, heap_h, pos):
-    """Expand jump points until about ``budget`` cells were scanned; RUNNING, FOUND or EXHAUSTED."""
-    stamp = state[0]
-    goal = state[3]
+@search_kernel
+def jps_successors(cur, free, nx, ny, dirs, state, g, parent, seen, closed, heap, heap_f, heap_h, pos) -> int:
+    """Relax the jump points found from ``cur`` along its pruned directions (written into ``dirs``), each
+    at its octile distance; returns the cells the jumps scanned."""
+    row = cur // nx
+    col = cur % nx
     scanned = 0
-    dirs = np.empty((8, 2), dtype=np.int64)
-    while state[1] > 0:
-        if scanned >= budget:
-            return RUNNING
-        cur = heap_pop(state, heap, heap_f, heap_h, pos)
-        if cur == goal:
-            return FOUND
-        closed[cur] = stamp
-        state[5] += 1
-        row = cur // nx
-        col = cur % nx
-        n_dirs = _directions(free, nx, ny, cur, parent[cur], dirs)
-        for k in range(n_dirs):
-            jp, count = _jump(free, nx, ny, row, col, dirs[k, 0], dirs[k, 1], goal)
-            scanned += count
-            state[4] += count
-            if jp < 0 or closed[jp] == stamp:
-                continue
-            relax(jp, cur, g[cur] + octile_cells(cur, jp, nx), goal, nx, stamp, state, g, parent, seen,
-                  heap, heap_f, heap_h, pos)
-    return EXHAUSTED
+    for k in range(_directions(free, nx, ny, cur, parent[cur], dirs)):
+        jp, count = _jump(free, nx, ny, row, col, dirs[k, 0], dirs[k, 1], state[3])
+        scanned += count
+        if jp >= 0 and closed[jp] != state[0]:
+            relax(jp, cur, g[cur] + octile_cells(cur, jp, nx), nx, state, g, parent, seen, heap, heap_f, heap_h, pos)
+    return scanned
+
+
+@search_kernel
+def jps_step(budget, free, nx, ny, dirs, state, g, parent, seen, closed, heap, heap_f, heap_h, pos) -> int:
+    """Expand jump points until about ``budget`` cells were scanned; RUNNING, FOUND or EXHAUSTED.
+
+    ``dirs`` is an (8, 2) int64 buffer for the pruned directions of the node being expanded.
+    """
+    until = state[4] + budget
+    while True:
+        cur = next_node(until, state, closed, heap, heap_f, heap_h, pos)
+        if cur < 0:
+            return cur
+        state[4] += jps_successors(cur, free, nx, ny, dirs, state, g, parent, seen, closed, heap, heap_f, heap_h,
+                                   pos)
 
 
 class JPSSearch(GridSearch):
     """Resumable jump point search over a flat free-cell array (see :class:`GridSearch`)."""
 
+    def __init__(self, free: np.ndarray, nx: int, ny: int) -> None:
+        super().__init__(free, nx, ny)
+        self.dirs = np.empty((8, 2), dtype=np.int64)
+
     def _step(self, budget: int) -> int:
-        return int(jps_step(budget, self.free, self.nx, self.ny, self.state, self.g, self.parent,
-                            self.seen, self.closed, self.heap, self.heap_f, self.heap_h, self.pos))
+        return int(jps_step(budget, self.free, self.nx, self.ny, self.dirs, *self.arrays))
 
     def expand(self, jump_points: np.ndarray) -> np.ndarray:
         """Every cell of a jump-point chain, start to goal (consecutive points share a line)."""
@@ -200,12 +194,7 @@ class JPSSearch(GridSearch):
 class JPSPlanner(GridPlanner):
     """Jump point search on the grid of the collision polygons, then the shared smoothing (``jps``).
 
-    Parameters
-    ----------
-    pmap : a map with ``.obstacles`` and ``.bounds``.
-    robot_radius_m : robot disc radius in metres.
-    resolution_m : grid cell side in metres (the paper: 0.25 small, 0.5 medium, 5 large).
-    time_limit_ms : per-query limit in milliseconds; a query past it returns None.
+    Parameters: those of :class:`~mrtpp.baselines.paths.grid.GridPlanner`.
     """
 
     name = "jps"

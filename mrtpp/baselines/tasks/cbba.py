@@ -18,8 +18,8 @@ connected network):
    are reset (they were conditioned on the lost one).
 
 The rounds stop when one changes nothing (converged: every robot agrees on every winner), when the
-state repeats (below), at the usable share of the time limit, or after ``max_rounds``. Routes are the
-paths.
+state repeats (below), at the deadline of the stopping rule (the usable share of the failure limit), or
+after ``max_rounds``. Routes are the paths.
 
 **Profiles.** ``cbba`` (paper profile) bids unwarped, as the released code (docs/reference-mode.md,
 'Paper profiles of the baselines'); ``cbba-warped`` bids with the warping below and always converges.
@@ -29,10 +29,10 @@ Both keep the over-limit rule (last paragraph).
 paths, winners and winning bids to the next ones; the time stamps add nothing, as after every round of
 the fully connected network each equals the round number, so their comparisons come out the same in
 every round. Once that state equals the state after an earlier round the rounds cycle forever and never
-converge. Brent's cycle detection finds this exactly, keeping one earlier state: the run stops with
-``info["stopped_by"] = "repeat"``, the period ``cycle_rounds`` and the round ``repeat_round``; that, or
-the time limit reached unconverged, sets ``info["status"] = "no convergence"``, which the benchmark
-scores as the paper scored CBBA's timeouts (the limit and the penalty distance). Measured on the 17
+converge. Brent's cycle detection finds this exactly, keeping one earlier state: the run stops by
+:attr:`~mrtpp.core.outcome.StopReason.REPEAT`, with the period ``cycle_rounds`` and the round
+``repeat_round``; that, or the deadline reached unconverged, gives ``outcome.converged = False``, which
+the benchmark scores as the paper scored CBBA's timeouts (the limit and the penalty distance). Measured on the 17
 Table I trial-0 draws (OVS matrices; unwarped, over-limit rule on; process CPU time on this 2-core
 machine under a load of 10 to 13): 6 repeat (T200R50, T200R90, T300R50, T450R50: period 4, seen in
 round 67; T250R50: period 4, round 131; T200R70: period 8, round 135) after 1.7 to 6.9 s; the other 11
@@ -62,8 +62,8 @@ After convergence, with ``sum(max_tasks) >= T`` (which :class:`~mrtpp.core.probl
 every task has a winner: a robot with a free slot outbids any task without one, as every bid is
 positive. A task whose every gain underflows to 0 (costs beyond about 14 500 km at the paper's
 discount) cannot be bid on; it is listed in ``info["unassigned_tasks"]`` and the routes are returned as
-they are. A run stopped before convergence returns its paths as they are too (``info["converged"] =
-False``); tasks in more than one path are listed in ``info["contested_tasks"]``.
+they are. A run stopped before convergence returns its paths as they are too; tasks in more than one
+path are listed in ``info["contested_tasks"]``.
 ``info["warped_bids"]`` counts the additions in which the cap changed the task added or lowered its
 bid.
 
@@ -85,9 +85,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from mrtpp.baselines.tasks.limits import Deadline
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, Solution
-from mrtpp.core.solver import NO_CONVERGENCE, OVER_LIMIT_FACTOR, TaskSolverBase, warm_up_problem
+from mrtpp.core.solver import OVER_LIMIT_FACTOR, TaskSolverBase, warm_up_problem
+from mrtpp.core.stopping import StoppingRule
 
 NONE = -1  # no winner
 
@@ -392,34 +393,35 @@ class CBBASolver(TaskSolverBase):
 
     def warm_up(self) -> None:
         """Compile the numba kernels on the contract's tiny problem."""
-        self.solve(warm_up_problem(), time_limit=60.0, seed=0)
+        self.solve(warm_up_problem(), stop=StoppingRule(60.0), seed=0)
 
-    def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
-        """Run CBBA rounds until convergence, a repeated state, ``max_rounds`` or the usable share of ``time_limit``.
+    def solve(self, problem: Problem, *, stop: StoppingRule, seed: int) -> Solution:
+        """Run CBBA rounds until convergence, a repeated state, ``max_rounds`` or the deadline of ``stop``.
 
         Parameters
         ----------
         problem : the instance (``max_tasks`` is the bundle length; ``max_distance`` the over-limit rule's).
-        time_limit : failure limit in seconds.
+        stop : the failure limit; the rounds stop at its usable share.
         seed : recorded only (CBBA is deterministic).
 
         Returns
         -------
         Solution
-            The paths, with ``info``: the settings, ``rounds``, ``converged``, ``stopped_by``
-            (``"converged"``, ``"repeat"``, ``"time limit"`` or ``"max_rounds"``), ``warped_bids``,
-            ``unassigned_tasks`` and ``contested_tasks`` (task ids in no path / in several); after a
-            repeat, ``cycle_rounds`` (the period) and ``repeat_round`` (the round it was seen in);
-            ``status`` is :data:`mrtpp.core.solver.NO_CONVERGENCE` after a repeat or the time limit, else ``"ok"``.
+            The paths; ``outcome.stopped_by`` is :attr:`~StopReason.CONVERGED`, :attr:`~StopReason.REPEAT`,
+            the deadline's reason or :attr:`~StopReason.ITERATIONS` (``max_rounds``), and
+            ``outcome.converged`` is ``False`` after a repeat or the deadline. ``info``: the settings,
+            ``rounds``, ``warped_bids``, ``unassigned_tasks`` and ``contested_tasks`` (task ids in no path /
+            in several); after a repeat, ``cycle_rounds`` (the period) and ``repeat_round`` (the round it
+            was seen in).
         """
-        deadline = Deadline.begin(time_limit)
+        deadline = stop.start()
         state = _State.empty(problem)
         rate = math.log(problem.discount) / problem.distance_unit
         warped = np.zeros(1, np.int64)
         limit_m = np.asarray(problem.max_distance, dtype=np.float64)
         over_limit = OVER_LIMIT_FACTOR if self.settings.over_limit_discount else 1.0
         rounds = 0
-        stopped_by = "converged"
+        stopped_by = StopReason.CONVERGED
         saved, saved_round, window = state.snapshot(), 0, 1  # Brent's cycle detection: exact, O(1) states kept
         cycle = {}
         while True:
@@ -432,7 +434,7 @@ class CBBASolver(TaskSolverBase):
             if self.settings.stop_on_repeat:
                 current = state.snapshot()
                 if _same(current, saved):
-                    stopped_by = "repeat"
+                    stopped_by = StopReason.REPEAT
                     cycle = {"cycle_rounds": rounds - saved_round, "repeat_round": rounds}
                     break
                 if rounds - saved_round == window:
@@ -441,16 +443,15 @@ class CBBASolver(TaskSolverBase):
                 stopped_by = deadline.reason
                 break
             if self.settings.max_rounds is not None and rounds >= self.settings.max_rounds:
-                stopped_by = "max_rounds"
+                stopped_by = StopReason.ITERATIONS
                 break
         routes = [state.path[i, : state.n_path[i]].tolist() for i in range(problem.n_robots)]
         visits = state.held.sum(axis=0)
-        status = NO_CONVERGENCE if stopped_by in ("repeat", "time limit") else "ok"
-        info = {**self.params, "rounds": rounds, "converged": stopped_by == "converged", "stopped_by": stopped_by,
-                "status": status, **cycle, "warped_bids": int(warped[0]),
+        info = {**self.params, "rounds": rounds, **cycle, "warped_bids": int(warped[0]),
                 "unassigned_tasks": np.flatnonzero(visits == 0).tolist(),
                 "contested_tasks": np.flatnonzero(visits > 1).tolist(), "seed": seed}
-        return Solution(routes, info)
+        converged = stopped_by in (StopReason.CONVERGED, StopReason.ITERATIONS)
+        return Solution(routes, info, Outcome(stopped_by, converged))
 
 
 class CBBAWarpedSolver(CBBASolver):
@@ -458,3 +459,4 @@ class CBBAWarpedSolver(CBBASolver):
 
     name = "cbba-warped"
     profile = "warped"
+    roles = ("inflation-probe", "matrix-comparison")

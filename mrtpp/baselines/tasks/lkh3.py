@@ -61,11 +61,11 @@ robot, is evaluated back to that robot's own depot, and ``info["wrong_returns"]`
     12079 m (at load 6 to 7, and again at load 2) where the greedy start alone gave 12475, 12409, 12413 m (both at load 6 to 7), and 12231,
     12218, 12326 m at load 2; on T500R50-s1-exact that start is at the lower bound (0.37 s).
 
-  It stops at the budget ``budget_s`` (wall time from the start of ``solve``, LKH-3's start-up excluded:
+  It stops at the search budget (wall time from the start of ``solve``, LKH-3's start-up excluded:
   the child process is started by ``warm_up``) or when the best route is within ``tolerance_m`` of the
   lower bound, and returns the best feasible solution (the greedy tour's routes if none was). Should the
   set-up alone (the bound, the problem text, the two starts) outlast the budget, as at thousands of tasks,
-  it returns the best start at once with a one-line ``budget_note``; the bound is the harness's, computed
+  it returns the best start at once with a one-line ``outcome.budget_note``; the bound is the harness's, computed
   with the problem (:func:`mrtpp.core.bounds.lower_bounds`), when the solve runs under the benchmark harness.
 
 ``SEED`` is ``seed + 1`` (LKH reads 0 as "seed from the clock", which is what the released code ran);
@@ -84,10 +84,11 @@ import numpy as np
 
 from mrtpp.baselines.tasks import lkh_runner
 from mrtpp.baselines.tasks.balanced_insertion import balanced_insertion
-from mrtpp.baselines.tasks.limits import Deadline
 from mrtpp.core.bounds import search_bound_m
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, Solution, evaluate
 from mrtpp.core.solver import TaskSolverBase
+from mrtpp.core.stopping import Deadline, StoppingRule
 
 
 @dataclass(frozen=True)
@@ -99,7 +100,6 @@ class LKH3Settings:
     distance_factor : ``DISTANCE`` is this times each robot's ``max_distance`` (1.5 in the paper).
     max_trials, runs : LKH-3 ``MAX_TRIALS`` and ``RUNS`` of each run.
     minmax : step the route limit down towards the lower bound (see the module docstring).
-    budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
     run_share, min_run_s : each min-max run's ``TIME_LIMIT`` is ``run_share`` of the budget, at least
         ``min_run_s`` seconds (the last run gets what is left).
     tolerance_m : the smallest step of the min-max target below the best largest route, in metres.
@@ -117,7 +117,6 @@ class LKH3Settings:
     max_trials: int = 1000
     runs: int = 1
     minmax: bool = False
-    budget_s: float | None = None
     run_share: float = 0.05
     min_run_s: float = 0.25
     tolerance_m: float = 1.0
@@ -128,7 +127,7 @@ class LKH3Settings:
 
 
 PAPER = LKH3Settings(own_depot=False)
-MINMAX = LKH3Settings(distance_factor=1.0, minmax=True, budget_s=10.0, subgradient=False)
+MINMAX = LKH3Settings(distance_factor=1.0, minmax=True, subgradient=False)
 PROFILES = {"paper": PAPER, "minmax": MINMAX}
 
 
@@ -350,13 +349,14 @@ class LKH3Solver(TaskSolverBase):
         tour = self._lkh().solve([job], timeout_s=timeout_s)[0]
         return routes_from_tour(tour, problem.n_robots, problem.n_tasks, vehicles)
 
-    def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
+    def solve(self, problem: Problem, *, stop: StoppingRule, seed: int) -> Solution:
         """Solve the transform with LKH-3 (in a child process) and map the tour back to routes.
 
         Parameters
         ----------
         problem : the instance; costs are rounded to integer metres.
-        time_limit : failure limit in seconds (LKH's ``TIME_LIMIT`` and the child's kill time follow it).
+        stop : the failure limit (LKH's ``TIME_LIMIT`` and the child's kill time follow it) and the search
+            budget (the min-max profile's own, :attr:`default_budget_s`, when it gives none).
         seed : LKH ``SEED`` is ``seed + 1``.
 
         Raises
@@ -364,7 +364,7 @@ class LKH3Solver(TaskSolverBase):
         lkh_runner.LKHError : LKH-3 failed, crashed or was killed at the failure limit.
         """
         s = self.settings
-        deadline = Deadline.begin(time_limit, s.budget_s)
+        deadline = stop.start(self.default_budget_s)
         info = {"lkh": self._backend, "seed": seed, "lkh_seed": seed + 1, **self.params}
         limit_m = s.distance_factor * problem.max_distance
         if s.minmax:
@@ -404,16 +404,17 @@ class LKH3Solver(TaskSolverBase):
         if deadline.expired():  # the set-up alone took the budget (thousands of tasks): say so, keep the start
             note = f"set-up (problem text, starts, bound) took {deadline.elapsed_s():.1f} s of the search time"
             return Solution(greedy.routes, {**info, "lkh_calls": 0, "improving_runs": 0, "feasible_found": False,
-                                            "stopped_by": f"{deadline.reason} (during set-up)", "budget_note": note,
                                             "wrong_returns": greedy.wrong_returns,
-                                            "unattached_tasks": greedy.unattached})
+                                            "unattached_tasks": greedy.unattached},
+                            Outcome(deadline.reason, budget_note=note))
         share = 0.5  # of the gap between the best largest route and the lower bound: the next step
         run_s = max(s.min_run_s, s.run_share * (deadline.stop_at - deadline.start))
         pace = 1.0  # wall seconds per second of TIME_LIMIT, as the last run went
         runs = improved = 0
+        last_run_stopped = False
         while True:
             if high - bound <= s.tolerance_m:
-                stopped_by = "lower bound reached"
+                stopped_by = StopReason.LOWER_BOUND
                 break
             left_s = deadline.remaining_s()
             if left_s <= 0.0:
@@ -432,7 +433,7 @@ class LKH3Solver(TaskSolverBase):
                 found = self._run(problem, text, self._params(graph, seed + runs, limit_s, pi_file),
                                   min(left_s, deadline.kill_in_s()), graph.vehicles, start.tour)
             except lkh_runner.LKHTimeout:
-                stopped_by = f"{deadline.reason} (last run stopped)"
+                stopped_by, last_run_stopped = deadline.reason, True
                 break
             pace = (time.perf_counter() - begun) / limit_s
             runs += 1
@@ -445,9 +446,9 @@ class LKH3Solver(TaskSolverBase):
                 share *= 0.5
         chosen = best or greedy
         return Solution(chosen.routes, {**info, "lkh_calls": runs, "improving_runs": improved,
-                                        "feasible_found": best is not None, "stopped_by": stopped_by,
+                                        "feasible_found": best is not None, "last_run_stopped": last_run_stopped,
                                         "run_limit_s": run_s, "wrong_returns": chosen.wrong_returns,
-                                        "unattached_tasks": chosen.unattached})
+                                        "unattached_tasks": chosen.unattached}, Outcome(stopped_by))
 
 
 class LKH3MinMaxSolver(LKH3Solver):
@@ -455,4 +456,6 @@ class LKH3MinMaxSolver(LKH3Solver):
 
     name = "lkh3-minmax"
     profile = "minmax"
-    anytime = True  # stopped by the grid's search budget (``budget_s``)
+    anytime = True  # stopped by the search budget of its stopping rule
+    roles = ("improver",)
+    default_budget_s = 10.0

@@ -38,6 +38,8 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from mrtpp.core.kernels import typed
+
 # The child keeps file descriptor 1 for its answers and points LKH's own prints at /dev/null. Each call
 # runs in a fork of it: elkai keeps state between calls (a second ADCVRP in one process crashes it), and
 # a fork starts every call from the state just after the import. The fork's id comes first, so that the
@@ -141,7 +143,10 @@ def tsplib_problem(
     return "\n".join(lines) + "\n"
 
 
-@njit("int64(int64[:, :], uint8[:])", cache=True)
+_WRITE_ROWS_SIGNATURE = "int64(int64[:, :], uint8[:])"
+
+
+@njit(cache=True)  # compiled for _WRITE_ROWS_SIGNATURE when first used
 def _write_rows(weights, out):
     """Digits of the non-negative ``weights``, space-separated, one row a line, into ``out``; bytes used."""
     pos = 0
@@ -180,7 +185,7 @@ def matrix_text(weights: np.ndarray) -> str:
         raise ValueError("TSPLIB weights must be non-negative")
     width = len(str(int(weights.max()))) + 1 if weights.size else 1
     out = np.empty(weights.size * width + weights.shape[0], dtype=np.uint8)
-    return out[:_write_rows(weights, out) - 1].tobytes().decode()
+    return out[:typed(_write_rows, _WRITE_ROWS_SIGNATURE)(weights, out) - 1].tobytes().decode()
 
 
 def _parameter_text(params: dict[str, object]) -> str:

@@ -20,16 +20,15 @@ limit at all and works in kilometres rounded to 5 decimals (docs/reference-mode.
 
 from __future__ import annotations
 
-import math
-
 from numba import njit
 
-from mrtpp.methods.auction import BID_SIGNATURE, run_auction
+from mrtpp.methods.auction import run_auction
 from mrtpp.core.problem import Problem, Solution
 from mrtpp.core.solver import COMPAT_MODES, OVER_LIMIT_FACTOR, CompatSettings, TaskSolverBase, warm_up_problem
+from mrtpp.core.stopping import StoppingRule
 
 
-@njit(BID_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for BID_SIGNATURE when first run (run_auction)
 def route_marginal_gain(robot, task, route, n_route, route_length, C_rt, C_t, C_tr, max_distance, discount, unit):
     """``f(route + [task]) - f(route)``, both rewards summed from the depot, then the ``D_max`` rule.
 
@@ -54,7 +53,7 @@ def route_marginal_gain(robot, task, route, n_route, route_length, C_rt, C_t, C_
     return gain
 
 
-@njit(BID_SIGNATURE, cache=True)
+@njit(cache=True)  # compiled for BID_SIGNATURE when first run (run_auction)
 def reference_route_marginal_gain(robot, task, route, n_route, route_length, C_rt, C_t, C_tr, max_distance,
                                   discount, unit):
     """The released LRCA bid: the same marginal gain on lengths in units, with no distance limit."""
@@ -84,14 +83,15 @@ class LRCASolver(TaskSolverBase):
 
     name = "lrca"
     compat_modes = COMPAT_MODES
+    roles = ("inflation-probe",)
     profiles = {"default": CompatSettings()}
 
     def __init__(self, compat: str = "default", **settings) -> None:
         super().__init__(compat=compat, **settings)  # any other setting is an unknown one
         self.compat = self.settings.compat
 
-    def solve(self, problem: Problem, *, time_limit: float = math.inf, seed: int = 0) -> Solution:
-        """Assign and order every task; deterministic, ``time_limit`` and ``seed`` are unused."""
+    def solve(self, problem: Problem, *, stop: StoppingRule = StoppingRule(), seed: int = 0) -> Solution:
+        """Assign and order every task; deterministic, ``stop`` and ``seed`` are unused."""
         return run_auction(problem, route_marginal_gain, reference_route_marginal_gain, self.compat)
 
     def warm_up(self) -> None:

@@ -84,10 +84,10 @@ from scipy.optimize import Bounds, LinearConstraint, linear_sum_assignment, milp
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from mrtpp.baselines.tasks import lkh_runner
-from mrtpp.baselines.tasks.limits import Deadline
 from mrtpp.core.errors import InputError
 from mrtpp.core.problem import Problem, Solution
 from mrtpp.core.solver import TaskSolverBase
+from mrtpp.core.stopping import StoppingRule
 
 try:  # optional extra; imported with the module so that no solve's clock pays for it (about 10 ms)
     import gurobipy
@@ -325,13 +325,13 @@ class MILPLKH3Solver(TaskSolverBase):
             raise InputError(f"{self.name}: unknown formulation {self.settings.formulation!r} "
                              "(expected milp or threshold)")
 
-    def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
-        """Assign, then order; the MILP may use the usable share of ``time_limit``, LKH-3 the rest.
+    def solve(self, problem: Problem, *, stop: StoppingRule, seed: int) -> Solution:
+        """Assign, then order; the MILP may use the usable share of the failure limit, LKH-3 the rest.
 
         Parameters
         ----------
         problem : the instance.
-        time_limit : failure limit in seconds.
+        stop : the failure limit (a search budget, when one is given, ends the MILP earlier).
         seed : Gurobi ``Seed``; LKH-3 ``SEED`` is ``seed + 1``.
 
         Raises
@@ -339,7 +339,7 @@ class MILPLKH3Solver(TaskSolverBase):
         lkh_runner.LKHError : an LKH-3 run failed or crashed.
         """
         s = self.settings
-        deadline = Deadline.begin(time_limit)
+        deadline = stop.start()
         skipped = None
         if s.formulation == "threshold":
             assignment = bottleneck_threshold(problem, s.capacity)

@@ -32,20 +32,22 @@ Backends: ``gurobi`` (gurobipy; its size-limited licence refuses models above 20
 constraints: on the draws below it admits ``T = 8`` with 2 or 3 robots; ``T = 10`` with 2 is at the edge),
 ``highs`` (highspy), ``auto`` (gurobipy when it imports and its licence admits the model, else
 HiGHS); both on one thread, with a relative gap of 0.
-The solver is anytime: it stops at ``budget_s`` (or the usable share of ``time_limit``) and returns
-the best routes found. ``info["status"]`` is ``"optimal"`` (proven), ``"time limit"`` or
+The solver is anytime: it stops at the search budget of its stopping rule (or the usable share of the
+failure limit) and returns the best routes found, stopped by
+:attr:`~mrtpp.core.outcome.StopReason.LOWER_BOUND` when the MILP proved them optimal.
+``info["status"]`` is ``"optimal"`` (proven), ``"time limit"`` or
 ``"infeasible"`` (no solution meets ``max_tasks`` and ``max_distance``; the start's routes are returned)
 or ``"too large"`` (see ``max_columns``);
 ``info["dual_bound_m"]`` is the MILP's bound on the optimum, never below the closure bound on ``z`` (a
 valid lower bound on the largest route of any feasible solution),
 ``info["backend"]`` the backend that ran.
 
-Measured here with ``backend="highs"``, ``budget_s = 60``, on the 2-core machine while other jobs kept
+Measured here with ``backend="highs"`` and a 60 s budget, on the 2-core machine while other jobs kept
 its load average at 5-12 (times are therefore inflated, perhaps 2-4x); two draws per cell (seeds 0, 1);
 no ``max_distance``, ``max_tasks = 15``. "ovs": ``draw_instance`` on the built-in large map with OVS
 matrices; "random": points in a 6 km square, Euclidean legs, 20% made 1.3-3x longer and 10% 0.1-0.7x as
 long (asymmetric, non-metric). A time is a proof; ``>60`` stopped at the budget (gap: best largest route
-over the dual bound). Each cell is ``OptimalSolver(backend="highs", budget_s=60).solve`` on one draw
+over the dual bound). Each cell is ``OptimalSolver(backend="highs").solve`` under a 60 s budget on one draw
 (columns x rows of the seed-0 model in brackets).
 
     ovs     T6R2   0.6 s, 3.8 s      [295 x 365]       random  T6R2   0.2 s, 0.2 s
@@ -68,12 +70,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from mrtpp.baselines.tasks.limits import Deadline
 from mrtpp.methods.auction import AuctionSolver
 from mrtpp.core.bounds import closure, lower_bounds
 from mrtpp.core.errors import InputError
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, Solution, evaluate
 from mrtpp.core.solver import TaskSolverBase, warm_up_problem
+from mrtpp.core.stopping import Deadline, StoppingRule
 
 try:  # imported with the module, so no solve pays for it
     import gurobipy
@@ -88,14 +91,12 @@ class OptimalSettings:
     Attributes
     ----------
     backend : ``"auto"``, ``"gurobi"`` or ``"highs"``.
-    budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
     warm_start : start from the ``auction`` solver's routes when they are feasible.
     max_columns : larger models are not built (the flow grows as ``R T^3``; ``T = 30`` with 5 robots
         already needs about 10^5 columns): the start's routes are returned with status ``"too large"``.
     """
 
     backend: str = "auto"
-    budget_s: float | None = None
     warm_start: bool = True
     max_columns: int = 200_000
 
@@ -382,7 +383,7 @@ class OptimalSolver(TaskSolverBase):
     """
 
     name = "optimal"
-    anytime = True  # stopped by the grid's search budget (``budget_s``)
+    anytime = True  # stopped by the search budget of its stopping rule
     profiles = {"default": OptimalSettings()}
 
     def __init__(self, **settings) -> None:
@@ -397,17 +398,18 @@ class OptimalSolver(TaskSolverBase):
         AuctionSolver().solve(tiny)
         lower_bounds(tiny)
 
-    def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
+    def solve(self, problem: Problem, *, stop: StoppingRule, seed: int) -> Solution:
         """Solve to proven optimality, or return the best routes found when the budget ends.
 
         Parameters
         ----------
         problem : the instance.
-        time_limit : failure limit in seconds; the search stops at ``budget_s`` or at its usable share.
+        stop : the failure limit and the search budget; the search stops at the budget or at the usable
+            share of the limit.
         seed : the backend's random seed.
         """
         s = self.settings
-        deadline = Deadline.begin(time_limit, s.budget_s)
+        deadline = stop.start(self.default_budget_s)
         heuristic = AuctionSolver().solve(problem).routes
         start_eval = evaluate(problem, Solution(heuristic))
         use_start = s.warm_start and start_eval.feasible
@@ -425,4 +427,5 @@ class OptimalSolver(TaskSolverBase):
                 "dual_bound_m": max(outcome.dual_bound_m, model.col_lb[-1]), "gurobi_skipped": skipped,
                 "warm_start": "auction" if use_start else None, "columns": len(model.cost),
                 "rows": model.matrix.shape[0], "milp_s": deadline.elapsed_s(), "seed": seed}
-        return Solution(routes, info)
+        ended = {"optimal": StopReason.LOWER_BOUND, "time limit": deadline.reason}.get(outcome.status)
+        return Solution(routes, info, Outcome(ended))

@@ -35,12 +35,12 @@ route sizes.
   solution; the excess term gives every long route a gradient towards the bound, which is what a
   min-max search needs. The first solution is this adapter's own
   :func:`~mrtpp.baselines.tasks.balanced_insertion.balanced_insertion`, read in with
-  ``ReadAssignmentFromRoutes``; GUIDED_LOCAL_SEARCH follows; the search budget ``budget_s`` is wall
-  time from the start of ``solve``, model building included (the search gets what is left of it).
-  Should building the model outlast the budget (thousands of tasks and robots), the start is returned at
-  once with a one-line ``budget_note`` instead of a search. The distance dimension reads its transits
-  through a Python callback (:func:`_python_transit`), not the registered matrix: OR-Tools copies a
-  matrix-held callback each time its span filter re-reads a route.
+  ``ReadAssignmentFromRoutes``; GUIDED_LOCAL_SEARCH follows; the search budget (10 s unless the stopping
+  rule gives one) is wall time from the start of ``solve``, model building included (the search gets
+  what is left of it). Should building the model outlast the budget (thousands of tasks and robots), the
+  start is returned at once with a one-line ``outcome.budget_note`` instead of a search. The distance
+  dimension reads its transits through a Python callback (:func:`_python_transit`), not the registered
+  matrix: OR-Tools copies a matrix-held callback each time its span filter re-reads a route.
 
   Measured on T200R20-s1-exact at a 10 s budget (lower bound 12033 m; this 2-core machine, load 5 to 8
   from other jobs): PATH_CHEAPEST_ARC with the span alone 14028 m (the search had not finished its
@@ -62,17 +62,19 @@ from __future__ import annotations
 import importlib.metadata
 import math
 import time
+from functools import cache
 from dataclasses import dataclass
 
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from mrtpp.baselines.tasks.balanced_insertion import balanced_insertion
-from mrtpp.baselines.tasks.limits import Deadline
 from mrtpp.core.bounds import search_bound_m
 from mrtpp.core.errors import InputError
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, Solution
 from mrtpp.core.solver import COMPAT_MODES, TaskSolverBase, check_compat, warm_up_problem
+from mrtpp.core.stopping import StoppingRule
 
 
 @dataclass(frozen=True)
@@ -91,7 +93,6 @@ class ORToolsSettings:
         :func:`mrtpp.core.bounds.search_bound_m` (a soft upper bound on every route's end; 0 = none; min-max only).
     neighbors_ratio : local-search operators look only at this share of each node's nearest
         neighbours (``ls_operator_neighbors_ratio``; 1 = all), at least ``min_neighbors`` of them.
-    budget_s : search budget in seconds (``None``: only the failure limit bounds the search).
     truncated_km : arc costs in whole kilometres, truncated (the released adapter's); paper profile only.
     """
 
@@ -103,17 +104,19 @@ class ORToolsSettings:
     neighbors_ratio: float = 1.0
     min_neighbors: int = 1
     excess_cost_coefficient: int = 0
-    budget_s: float | None = None
     truncated_km: bool = False
 
 
 PAPER = ORToolsSettings()
 MINMAX = ORToolsSettings(first_solution="BALANCED_INSERTION", metaheuristic="GUIDED_LOCAL_SEARCH", solution_limit=None,
-                         minmax=True, excess_cost_coefficient=100, budget_s=10.0)
+                         minmax=True, excess_cost_coefficient=100)
 PROFILES = {"paper": PAPER, "minmax": MINMAX}
 
-BACKEND = f"ortools {importlib.metadata.version('ortools')}"
-"""Recorded in every solution's ``info`` (looked up once: reading package metadata takes milliseconds)."""
+@cache
+def ortools_backend() -> str:
+    """``ortools <version>``, recorded in every solution's ``info`` (looked up once, at the first solve:
+    reading package metadata takes milliseconds)."""
+    return f"ortools {importlib.metadata.version('ortools')}"
 
 READ_BACK_S = 0.02
 """Seconds kept from the budget for OR-Tools overrunning its time limit (15 to 80 ms here at load 10) and reading
@@ -187,19 +190,20 @@ class ORToolsSolver(TaskSolverBase):
         """Load the construction's compiled kernel and OR-Tools' routing library on a tiny problem."""
         tiny = warm_up_problem()
         balanced_insertion(tiny)
-        ORToolsSolver(solution_limit=1, metaheuristic="GREEDY_DESCENT").solve(tiny, time_limit=1.0, seed=0)
+        ORToolsSolver(solution_limit=1, metaheuristic="GREEDY_DESCENT").solve(tiny, stop=StoppingRule(1.0), seed=0)
 
-    def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
+    def solve(self, problem: Problem, *, stop: StoppingRule, seed: int) -> Solution:
         """Build the routing model, search, and read back one route per robot.
 
         Parameters
         ----------
         problem : the instance; its matrices are rounded to integer metres.
-        time_limit : failure limit in seconds; the search stops at its usable share or at ``budget_s``.
+        stop : the failure limit and the search budget; the search stops at the budget (the min-max
+            profile's own, :attr:`default_budget_s`, when the rule gives none) or at the usable share of the limit.
         seed : recorded only (OR-Tools routing has no seed).
         """
         s = self.settings
-        deadline = Deadline.begin(time_limit, s.budget_s)
+        deadline = stop.start(self.default_budget_s)
         T, R = problem.n_tasks, problem.n_robots
         depots = [T + i for i in range(R)]
         manager = pywrapcp.RoutingIndexManager(T + R, R, depots, depots)
@@ -236,11 +240,10 @@ class ORToolsSolver(TaskSolverBase):
             start = routing.ReadAssignmentFromRoutes(
                 [[manager.NodeToIndex(task) for task in route] for route in start_routes], True)
             if start is not None and deadline.expired():  # building the model took the budget: keep the start
+                note = f"building the model took {deadline.elapsed_s():.1f} s of the search time"
                 return Solution([list(route) for route in start_routes], {
-                    "backend": BACKEND, "status": "model building", "search_s": 0.0, "start_read": True,
-                    "stopped_by": f"{deadline.reason} (during model building)",
-                    "budget_note": f"building the model took {deadline.elapsed_s():.1f} s of the search time",
-                    "seed": seed, "seed_used": False, **self.params})
+                    "backend": ortools_backend(), "status": "model building", "search_s": 0.0, "start_read": True,
+                    "seed": seed, "seed_used": False, **self.params}, Outcome(deadline.reason, budget_note=note))
         else:
             search.first_solution_strategy = getattr(routing_enums_pb2.FirstSolutionStrategy, s.first_solution)
         search_s = max(0.001, deadline.remaining_s() - READ_BACK_S)
@@ -259,17 +262,17 @@ class ORToolsSolver(TaskSolverBase):
                     routes[robot].append(manager.IndexToNode(index))
                     index = assignment.Value(routing.NextVar(index))
         info = {
-            "backend": BACKEND,
+            "backend": ortools_backend(),
             "status": _STATUS.get(routing.status(), str(routing.status())),
             "search_s": searched_s,
             "search_limit_s": search_s,
             "start_read": start is not None,
-            "stopped_by": deadline.reason if searched_s >= 0.95 * search_s else "search end",
             "seed": seed,
             "seed_used": False,
             **self.params,
         }
-        return Solution(routes, info)
+        ended = deadline.reason if searched_s >= 0.95 * search_s else StopReason.SEARCH_END
+        return Solution(routes, info, Outcome(ended))
 
 
 class ORToolsMinMaxSolver(ORToolsSolver):
@@ -277,4 +280,6 @@ class ORToolsMinMaxSolver(ORToolsSolver):
 
     name = "ortools-minmax"
     profile = "minmax"
-    anytime = True  # stopped by the grid's search budget (``budget_s``)
+    anytime = True  # stopped by the search budget of its stopping rule
+    roles = ("improver", "busy-neighbour")
+    default_budget_s = 10.0

@@ -106,11 +106,12 @@ from typing import Any
 import numpy as np
 
 from mrtpp.baselines.tasks.balanced_insertion import balanced_insertion
-from mrtpp.baselines.tasks.limits import Deadline
 from mrtpp.core.bounds import lower_bound_m
 from mrtpp.core.errors import InputError
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, Solution, evaluate
 from mrtpp.core.solver import TaskSolverBase, warm_up_problem
+from mrtpp.core.stopping import StoppingRule
 
 try:  # the optional extra `pyvrp`; imported with the module, so that no solve's clock pays for it
     import pyvrp
@@ -126,14 +127,12 @@ class PyVRPSettings:
 
     Attributes
     ----------
-    budget_s : search budget in seconds, wall time from the start of ``solve`` (``None``: only the failure
-        limit bounds the search).
-    solves : the budget is shared by this many PyVRP solves.
+    solves : the search budget (wall time from the start of ``solve``, 10 s unless the stopping rule gives
+        one) is shared by this many PyVRP solves.
     max_iterations : each solve also stops after this many iterations (``None``: the clock alone); when they
         end every solve before its clock does, the search repeats exactly per seed.
     """
 
-    budget_s: float | None = 10.0
     solves: int = 10
     max_iterations: int | None = None
 
@@ -264,7 +263,8 @@ class PyVRPMinMaxSolver(TaskSolverBase):
     name = "pyvrp-minmax"
     profiles = PROFILES
     profile = "minmax"
-    anytime = True  # stopped by the grid's search budget (``budget_s``)
+    anytime = True  # stopped by the search budget of its stopping rule
+    default_budget_s = 10.0
 
     def __init__(self, **settings) -> None:
         if pyvrp is None:
@@ -276,19 +276,20 @@ class PyVRPMinMaxSolver(TaskSolverBase):
 
     def warm_up(self) -> None:
         """Compile the bound's and the construction's kernels and load PyVRP's native code on a tiny problem."""
-        PyVRPMinMaxSolver(budget_s=0.05, solves=2).solve(warm_up_problem(), time_limit=1.0, seed=0)
+        PyVRPMinMaxSolver(solves=2).solve(warm_up_problem(), stop=StoppingRule(1.0, 0.05), seed=0)
 
-    def solve(self, problem: Problem, *, time_limit: float, seed: int) -> Solution:
+    def solve(self, problem: Problem, *, stop: StoppingRule, seed: int) -> Solution:
         """Run the min-max loop of the module docstring; the best feasible routes by their largest route.
 
         Parameters
         ----------
         problem : the instance; lengths are scaled to integers (:func:`arc_scale`).
-        time_limit : failure limit in seconds; the search stops at its usable share or at ``budget_s``.
+        stop : the failure limit and the search budget; the search stops at the budget (:attr:`default_budget_s`
+            when the rule gives none) or at the usable share of the limit.
         seed : the k-th PyVRP solve runs with seed ``seed + k``.
         """
         s = self.settings
-        deadline = Deadline.begin(time_limit, s.budget_s)
+        deadline = stop.start(self.default_budget_s)
         bound = lower_bound_m(problem)
         model = vrp_data(problem)
         best = balanced_insertion(problem)
@@ -299,10 +300,10 @@ class PyVRPMinMaxSolver(TaskSolverBase):
         steps: list[list[float | None]] = []  # per solve: its target (None: own limits), the largest route found
         improved = 0
         setup_s = 0.0
-        stopped_by = "solves done"
+        stopped_by = StopReason.ITERATIONS
         for k in range(s.solves):
             if high - bound <= model.rounding_m:
-                stopped_by = "lower bound reached"
+                stopped_by = StopReason.LOWER_BOUND
                 break
             run_s = deadline.remaining_s() / (s.solves - k) - setup_s
             if run_s <= 0.0:
@@ -313,13 +314,13 @@ class PyVRPMinMaxSolver(TaskSolverBase):
                 low = max(bound, failed, mean_route if math.isfinite(mean_route) else bound)
                 target = min(0.5 * (low + high), high - max(model.rounding_m, MIN_STEP * high))
             data = with_limit(model, target)
-            stop = MaxRuntime(run_s)
+            criterion = MaxRuntime(run_s)
             if s.max_iterations is not None:
-                stop = MultipleCriteria([MaxIterations(s.max_iterations), stop])
+                criterion = MultipleCriteria([MaxIterations(s.max_iterations), criterion])
             begun = time.perf_counter()
             with warnings.catch_warnings():  # a target under what the search reaches drives its penalty to the cap
                 warnings.simplefilter("ignore", PenaltyBoundWarning)
-                result = pyvrp.solve(data, stop, seed=(seed + k) % 2**32, collect_stats=False, display=False,
+                result = pyvrp.solve(data, criterion, seed=(seed + k) % 2**32, collect_stats=False, display=False,
                                      initial_solution=pyvrp_solution(data, best))
             setup_s = max(0.0, time.perf_counter() - begun - result.runtime)
             found = routes_of(result.best, problem.n_robots) if result.is_feasible() else None
@@ -334,5 +335,5 @@ class PyVRPMinMaxSolver(TaskSolverBase):
                 failed = target
         info = {"backend": self._backend, "seed": seed, "solves_run": len(steps), "improving_solves": improved,
                 "lower_bound_m": bound, "scale_per_m": model.scale, "depots": int(model.depot_of.max()) + 1,
-                "stopped_by": stopped_by, "steps": steps, **self.params}
-        return Solution(best, info)
+                "steps": steps, **self.params}
+        return Solution(best, info, Outcome(stopped_by))

@@ -10,11 +10,15 @@ unrounded Euclidean distances between the coordinates; ``real=False`` rounds the
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from mrtpp.core.errors import InputError, shown
+from mrtpp.core.problem import Problem
 from mrtpp.sources.formats.edge_weights import euc_2d
-from mrtpp.sources.formats.nodes import NodeInstance
+from mrtpp.sources.formats.nodes import NodeInstance, problem_from_nodes
+from mrtpp.sources.formats.read import READ_OPTIONS, FileFormat, first_line
 
 DISTANCE_TYPE = "EUC_2D"
 """The only distance type the format's first line names."""
@@ -69,3 +73,19 @@ def parse_mtsp(text: str, source: str, *, real: bool = True) -> NodeInstance:
         raise InputError(f"{source}: {len(cities)} cities; a depot and at least one other are needed")
     points = np.array([[x, y] for _, x, y in cities])
     return NodeInstance(name, points, euc_2d(points, real=real), int(salesmen), source)
+
+
+def sniff(path: Path, text: str) -> bool:
+    """Whether the file's first non-blank line is an mTSP first line (:func:`is_mtsp`)."""
+    return is_mtsp(first_line(text))
+
+
+def read(path: Path, text: str, *, real_distances: bool | None = None, **options) -> Problem:
+    """The problem of an mTSP file: unrounded distances unless ``real_distances`` is ``False``, the robots
+    placed by ``options`` (:func:`~mrtpp.sources.formats.nodes.problem_from_nodes`)."""
+    return problem_from_nodes(parse_mtsp(text, str(path), real=real_distances is not False), **options)
+
+
+MTSP_FILE = FileFormat("mtsp", "an mTSP file (first line 'NAME EUC_2D m')", (".txt",), frozenset(READ_OPTIONS),
+                       sniff, read)
+"""The registered format (:data:`mrtpp.core.registry.FILE_FORMATS`)."""

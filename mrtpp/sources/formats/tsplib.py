@@ -41,8 +41,10 @@ import numpy as np
 from scipy.sparse.linalg import eigsh
 
 from mrtpp.core.errors import InputError, shown
+from mrtpp.core.problem import Problem
 from mrtpp.sources.formats.edge_weights import COORDINATE_TYPES, EXPLICIT_FORMATS, REAL_TYPES, explicit_count, explicit_matrix
-from mrtpp.sources.formats.nodes import NodeInstance
+from mrtpp.sources.formats.nodes import NodeInstance, problem_from_nodes
+from mrtpp.sources.formats.read import READ_OPTIONS, FileFormat, first_line
 
 SPECIFICATION_KEYWORDS = ("NAME", "TYPE", "COMMENT", "DIMENSION", "CAPACITY", "EDGE_WEIGHT_TYPE",
                           "EDGE_WEIGHT_FORMAT", "EDGE_DATA_FORMAT", "NODE_COORD_TYPE", "DISPLAY_DATA_TYPE")
@@ -263,3 +265,19 @@ def parse_tsplib(text: str, source: str, *, real: bool = False) -> NodeInstance:
         distances = measure(points, real=real) if weight_type in REAL_TYPES else measure(points)
     name = parsed.value("NAME") or Path(source).name.split(".")[0]
     return NodeInstance(name, points, distances, None, source)
+
+
+def sniff(path: Path, text: str) -> bool:
+    """Whether the file's first non-blank line is a TSPLIB keyword line (:func:`is_tsplib`)."""
+    return is_tsplib(first_line(text))
+
+
+def read(path: Path, text: str, *, real_distances: bool | None = None, **options) -> Problem:
+    """The problem of a TSPLIB file: TSPLIB's distances (unrounded Euclidean ones with ``real_distances``),
+    the robots placed by ``options`` (:func:`~mrtpp.sources.formats.nodes.problem_from_nodes`)."""
+    return problem_from_nodes(parse_tsplib(text, str(path), real=bool(real_distances)), **options)
+
+
+TSPLIB_FILE = FileFormat("tsplib", "a TSPLIB file", (".tsp", ".atsp", ".tsp.gz", ".atsp.gz"), frozenset(READ_OPTIONS),
+                         sniff, read)
+"""The registered format (:data:`mrtpp.core.registry.FILE_FORMATS`)."""

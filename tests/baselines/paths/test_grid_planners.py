@@ -11,11 +11,14 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from mrtpp.baselines.paths.astar import AStarPlanner, AStarSearch
-from mrtpp.baselines.paths.grid import CHUNK_CELLS, default_resolution_m
+from mrtpp.baselines.paths.grid import default_resolution_m
+from mrtpp.baselines.paths.grid_search import CHUNK_CELLS
 from mrtpp.baselines.paths.jps import JPSPlanner, JPSSearch
 from mrtpp.baselines.paths.visgraph import VisibilityGraphPlanner
 from mrtpp.maps import load_map
 from mrtpp.planning.check import ShapelyCollisionCheck
+
+from map_queries import free_pairs
 
 MOVES = [(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, -1), (-1, 1)]
 
@@ -101,18 +104,10 @@ def small_planners():
     }
 
 
-def _free_pairs(model, pmap, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    xmin, ymin, xmax, ymax = pmap.task_area
-    points = rng.uniform((xmin, ymin), (xmax, ymax), size=(20 * n, 2))
-    points = points[model.points_free(points)]
-    return points[:n], points[n:2 * n]
-
-
 def _check_against_exact(pmap, planners: dict, radius_m: float, n: int, seed: int) -> None:
     exact = planners["exact"]
     checker = ShapelyCollisionCheck(pmap, radius_m)
-    starts, goals = _free_pairs(exact.model, pmap, n, seed)
+    starts, goals = free_pairs(exact.model, pmap, n, seed)
     solved = 0
     for start, goal in zip(starts, goals):
         best = exact.plan(start, goal)
@@ -150,7 +145,7 @@ def test_grid_planners_on_the_papers_small_map(shared_dir):
 
 def test_astar_and_jps_agree_on_map_queries(small_planners):
     pmap, planners = small_planners
-    starts, goals = _free_pairs(planners["exact"].model, pmap, 30, seed=5)
+    starts, goals = free_pairs(planners["exact"].model, pmap, 30, seed=5)
     for start, goal in zip(starts, goals):
         a = planners["astar"].cell_path(start, goal)
         j = planners["jps"].cell_path(start, goal)
@@ -163,7 +158,7 @@ def test_astar_and_jps_agree_on_map_queries(small_planners):
 def test_start_inside_a_collision_polygon_fails(small_planners):
     pmap, planners = small_planners
     inside = np.array(shapely.Polygon(pmap.obstacles[0]).representative_point().coords[0])
-    free_point = _free_pairs(planners["exact"].model, pmap, 1, seed=6)[0][0]
+    free_point = free_pairs(planners["exact"].model, pmap, 1, seed=6)[0][0]
     for name in ("astar", "jps"):
         assert planners[name].plan(inside, free_point) is None
         assert planners[name].plan(free_point, inside) is None
@@ -179,7 +174,7 @@ def test_tiny_time_limit_makes_a_long_search_fail():
     pmap = load_map("medium")
     for cls in (AStarPlanner, JPSPlanner):
         unlimited = cls(pmap, robot_radius_m=0.5, resolution_m=0.5, time_limit_ms=1e9)
-        starts, goals = _free_pairs(unlimited.model, pmap, 60, seed=7)
+        starts, goals = free_pairs(unlimited.model, pmap, 60, seed=7)
         # The longest query needs several chunks of work, so the clock is read before it ends.
         order = np.argsort(-np.hypot(*(goals - starts).T))
         for k in order:

@@ -11,6 +11,8 @@ from mrtpp.baselines.paths.visgraph import VisibilityGraphPlanner
 from mrtpp.maps import load_map
 from mrtpp.planning.check import ShapelyCollisionCheck
 
+from map_queries import free_pairs
+
 
 @pytest.fixture(scope="module")
 def small():
@@ -19,17 +21,9 @@ def small():
         VisibilityGraphPlanner(pmap, robot_radius_m=0.25)
 
 
-def _free_pairs(model, pmap, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    xmin, ymin, xmax, ymax = pmap.task_area
-    points = rng.uniform((xmin, ymin), (xmax, ymax), size=(20 * n, 2))
-    points = points[model.points_free(points)]
-    return points[:n], points[n:2 * n]
-
-
 def _check(pmap, planner, exact, radius_m: float, n: int, seed: int) -> None:
     checker = ShapelyCollisionCheck(pmap, radius_m)
-    starts, goals = _free_pairs(exact.model, pmap, n, seed)
+    starts, goals = free_pairs(exact.model, pmap, n, seed)
     solved = 0
     for start, goal in zip(starts, goals):
         best = exact.plan(start, goal)
@@ -59,7 +53,7 @@ def test_rrt_star_on_the_papers_small_map(shared_dir):
 
 def test_same_seed_same_path_whatever_the_query_order(small):
     pmap, planner, exact = small
-    starts, goals = _free_pairs(exact.model, pmap, 6, seed=3)
+    starts, goals = free_pairs(exact.model, pmap, 6, seed=3)
     forward = [planner.plan(s, g) for s, g in zip(starts, goals)]
     other = RRTStarPlanner(pmap, robot_radius_m=0.25, step_m=1.0, seed=0)
     backward = [other.plan(s, g) for s, g in zip(starts[::-1], goals[::-1])][::-1]
@@ -75,7 +69,7 @@ def test_same_seed_same_path_whatever_the_query_order(small):
 
 def test_rrt_star_rejects_blocked_endpoints(small):
     pmap, planner, exact = small
-    free_point = _free_pairs(exact.model, pmap, 1, seed=4)[0][0]
+    free_point = free_pairs(exact.model, pmap, 1, seed=4)[0][0]
     outside = np.array([pmap.bounds[2] + 1.0, pmap.bounds[3] + 1.0])
     assert planner.plan(outside, free_point) is None
     assert planner.plan(free_point, outside) is None
@@ -84,7 +78,7 @@ def test_rrt_star_rejects_blocked_endpoints(small):
 def test_tiny_time_limit_makes_a_long_search_fail():
     pmap = load_map("medium")
     unlimited = RRTStarPlanner(pmap, robot_radius_m=0.5, step_m=2.0, time_limit_ms=1e9)
-    starts, goals = _free_pairs(unlimited.model, pmap, 40, seed=5)
+    starts, goals = free_pairs(unlimited.model, pmap, 40, seed=5)
     order = np.argsort(-np.hypot(*(goals - starts).T))
     for k in order:
         path = unlimited.plan(starts[k], goals[k])
@@ -99,6 +93,6 @@ def test_tiny_time_limit_makes_a_long_search_fail():
 def test_iteration_cap_is_a_failure(small):
     pmap, _, exact = small
     capped = RRTStarPlanner(pmap, robot_radius_m=0.25, step_m=0.1, max_iterations=5)
-    starts, goals = _free_pairs(exact.model, pmap, 10, seed=6)
+    starts, goals = free_pairs(exact.model, pmap, 10, seed=6)
     far = int(np.argmax(np.hypot(*(goals - starts).T)))
     assert capped.plan(starts[far], goals[far]) is None

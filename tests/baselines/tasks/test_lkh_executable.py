@@ -16,6 +16,7 @@ from mrtpp.baselines.tasks.lkh3 import LKH3MinMaxSolver, LKH3Solver
 from mrtpp.baselines.tasks.lkh_runner import lkh_backend
 from mrtpp.baselines.tasks.milp_lkh3 import MILPLKH3Solver
 from mrtpp.core.problem import load_problem, validate
+from mrtpp.core.stopping import StoppingRule
 
 STAND_IN = """#!{python}
 import sys
@@ -44,11 +45,11 @@ def lkh_on_path(tmp_path, monkeypatch):
     return exe
 
 
-@pytest.mark.parametrize("solver", [lambda: LKH3Solver(max_trials=100), lambda: LKH3MinMaxSolver(budget_s=2.0),
-                                    lambda: MILPLKH3Solver()])
-def test_adapters_run_an_lkh_executable_on_path_and_say_so(solver, lkh_on_path, test_data):
+@pytest.mark.parametrize("solver, budget_s", [(lambda: LKH3Solver(max_trials=100), None),
+                                              (LKH3MinMaxSolver, 2.0), (MILPLKH3Solver, None)])
+def test_adapters_run_an_lkh_executable_on_path_and_say_so(solver, budget_s, lkh_on_path, test_data):
     assert lkh_backend() == f"LKH executable at {lkh_on_path}"
     problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
-    solution = solver().solve(problem, time_limit=60.0, seed=0)
+    solution = solver().solve(problem, stop=StoppingRule(60.0, budget_s), seed=0)
     assert solution.info["lkh"] == f"LKH executable at {lkh_on_path}"
     assert [v for v in validate(problem, solution) if "over max_distance" not in v] == []

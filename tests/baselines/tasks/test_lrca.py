@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from mrtpp.baselines.tasks.lrca import LRCASolver, reference_route_marginal_gain, route_marginal_gain
 from mrtpp.methods.auction import AuctionSolver, memory_aware_bid, reference_memory_aware_bid
+from mrtpp.core.stopping import StoppingRule
 from auction_cases import FIXTURES, assignment_violations, fixture, problems
 
 
@@ -21,7 +22,7 @@ def test_reference_mode_returns_the_released_routes(auction_fixture, name):
 def test_default_mode_gives_the_auction_routes(auction_fixture, name):
     # The bids are equal up to rounding (next test); on these fixtures no decision falls within it.
     problem, _ = fixture(auction_fixture, name)
-    solution = LRCASolver().solve(problem, time_limit=10.0, seed=0)
+    solution = LRCASolver().solve(problem, stop=StoppingRule(10.0), seed=0)
     assert assignment_violations(problem, solution) == []
     assert solution.routes == AuctionSolver().solve(problem).routes
 

@@ -20,8 +20,9 @@ from mrtpp.harness.config import SolverEntry, load_config
 from mrtpp.harness.isolation import SolveOutcome
 from mrtpp.experiments.grid import Job, make_row
 from mrtpp.core.errors import InputError
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, validate
-from mrtpp.core.solver import NO_CONVERGENCE
+from mrtpp.core.stopping import StoppingRule
 from small_instances import euclidean_problem, uniform_cost_problem
 
 
@@ -38,21 +39,21 @@ def test_registry_names_the_paper_and_the_improved_profiles():
 
 
 def test_unwarped_cbba_stops_at_the_first_repeat_it_sees_and_reports_the_period():
-    solution = CBBASolver().solve(cycling_problem(), time_limit=600.0, seed=0)
+    solution = CBBASolver().solve(cycling_problem(), stop=StoppingRule(600.0), seed=0)
     info = solution.info
-    assert info["stopped_by"] == "repeat" and info["status"] == NO_CONVERGENCE and not info["converged"]
+    assert solution.outcome == Outcome(StopReason.REPEAT, converged=False)
     assert info["cycle_rounds"] == 4 and info["repeat_round"] == info["rounds"]
 
 
 def test_the_reported_cycle_is_real_the_rounds_go_on_repeating_it():
     problem = cycling_problem()
-    found = CBBASolver().solve(problem, time_limit=600.0, seed=0).info
+    found = CBBASolver().solve(problem, stop=StoppingRule(600.0), seed=0).info
     period, seen = found["cycle_rounds"], found["repeat_round"]
-    routes = {r: CBBASolver(stop_on_repeat=False, max_rounds=r).solve(problem, time_limit=600.0, seed=0).routes
+    routes = {r: CBBASolver(stop_on_repeat=False, max_rounds=r).solve(problem, stop=StoppingRule(600.0), seed=0).routes
               for r in range(seen - period, seen + 3 * period + 1)}
     assert all(routes[r] == routes[r - period] for r in range(seen, seen + 3 * period + 1))
-    unstopped = CBBASolver(stop_on_repeat=False, max_rounds=2000).solve(problem, time_limit=600.0, seed=0).info
-    assert unstopped["stopped_by"] == "max_rounds" and unstopped["status"] == "ok"
+    unstopped = CBBASolver(stop_on_repeat=False, max_rounds=2000).solve(problem, stop=StoppingRule(600.0), seed=0)
+    assert unstopped.outcome == Outcome(StopReason.ITERATIONS)  # the rounds it was given: its answer stands
 
 
 def test_a_round_does_not_depend_on_the_time_stamps_only_on_their_order():
@@ -79,15 +80,15 @@ def test_a_round_does_not_depend_on_the_time_stamps_only_on_their_order():
 
 
 def test_warped_cbba_converges_where_the_unwarped_rule_repeats():
-    solution = CBBAWarpedSolver().solve(cycling_problem(), time_limit=600.0, seed=0)
-    assert solution.info["converged"] and solution.info["status"] == "ok"
+    solution = CBBAWarpedSolver().solve(cycling_problem(), stop=StoppingRule(600.0), seed=0)
+    assert solution.outcome == Outcome(StopReason.CONVERGED)
     assert validate(cycling_problem(), solution) == []
 
 
 def test_unwarped_cbba_converges_on_euclidean_costs():
     problem = euclidean_problem(6, n_robots=4, n_tasks=20)
-    solution = CBBASolver().solve(problem, time_limit=600.0, seed=0)
-    assert solution.info["converged"] and solution.info["status"] == "ok" and "cycle_rounds" not in solution.info
+    solution = CBBASolver().solve(problem, stop=StoppingRule(600.0), seed=0)
+    assert solution.outcome == Outcome(StopReason.CONVERGED) and "cycle_rounds" not in solution.info
 
 
 def _job(problem, solver: str) -> Job:
@@ -99,16 +100,17 @@ def _job(problem, solver: str) -> Job:
 def test_the_harness_scores_a_run_that_cannot_converge_as_a_timeout():
     config = load_config("bench")
     problem = cycling_problem()
-    solution = CBBASolver().solve(problem, time_limit=600.0, seed=0)
-    outcome = SolveOutcome("returned", 0.01, solution.routes, dict(solution.info))
+    solution = CBBASolver().solve(problem, stop=StoppingRule(600.0), seed=0)
+    outcome = SolveOutcome("returned", 0.01, solution.routes, solution.recorded_info(), ended=solution.outcome)
     row = make_row(_job(problem, "cbba"), outcome, config)
     assert row["status"] == "timeout"
     assert row["solve_time_s"] == config.time_limit_s and row["max_distance_m"] == config.penalty_m
     assert row["info"]["cycle_rounds"] == 4 and row["info"]["measured_solve_time_s"] == 0.01
+    assert (row["info"]["stopped_by"], row["info"]["converged"]) == ("repeat", False)
     assert "without converging (repeat)" in row["error"]
-    warped = CBBAWarpedSolver().solve(problem, time_limit=600.0, seed=0)
-    scored = make_row(_job(problem, "cbba-warped"), SolveOutcome("returned", 0.01, warped.routes, dict(warped.info)),
-                      config)
+    warped = CBBAWarpedSolver().solve(problem, stop=StoppingRule(600.0), seed=0)
+    returned = SolveOutcome("returned", 0.01, warped.routes, warped.recorded_info(), ended=warped.outcome)
+    scored = make_row(_job(problem, "cbba-warped"), returned, config)
     assert scored["status"] == "ok" and scored["solve_time_s"] == 0.01 and scored["max_distance_m"] < 30000
 
 
@@ -130,7 +132,7 @@ def test_paper_milp_takes_the_least_total_depot_distance_among_the_uncapacitated
     bottleneck = {a: max(legs[r, j] for j, r in enumerate(a)) for a in every}
     optimum = min(bottleneck.values())
     chosen = min((a for a in every if bottleneck[a] == optimum), key=lambda a: sum(legs[r, j] for j, r in enumerate(a)))
-    solution = MILPLKH3Solver().solve(problem, time_limit=30.0, seed=0)
+    solution = MILPLKH3Solver().solve(problem, stop=StoppingRule(30.0), seed=0)
     assert owners(problem, solution) == list(chosen) == nearest_depot(problem).robot_of_task.tolist()
     highs, _ = bottleneck_milp(problem, backend="highs", time_limit_s=30.0, capacity=False)
     assert max(legs[r, j] for j, r in enumerate(highs.robot_of_task)) == pytest.approx(optimum)
@@ -143,9 +145,9 @@ def test_only_the_capacity_profile_keeps_every_robot_within_max_tasks():
     C_rt = np.abs(robots[:, None, 0] - tasks[None, :, 0])
     C_t = np.abs(tasks[:, None, 0] - tasks[None, :, 0])
     problem = Problem.from_matrices("crowded", robots, tasks, C_rt, C_t, C_rt.T.copy(), max_tasks=3)
-    paper = MILPLKH3Solver().solve(problem, time_limit=30.0, seed=0)
+    paper = MILPLKH3Solver().solve(problem, stop=StoppingRule(30.0), seed=0)
     assert [len(r) for r in paper.routes] == [5, 0] and paper.info["capacity"] is False
-    capped = MILPLKH3CapacitySolver().solve(problem, time_limit=30.0, seed=0)
+    capped = MILPLKH3CapacitySolver().solve(problem, stop=StoppingRule(30.0), seed=0)
     assert sorted(len(r) for r in capped.routes) == [2, 3] and validate(problem, capped) == []
     assert registry.task_solver("milp-lkh3-capacity") is MILPLKH3CapacitySolver
 
@@ -167,7 +169,7 @@ def test_ortools_reference_mode_is_a_setting_of_the_paper_profile_only():
     reference = ORToolsSolver(compat="reference")
     assert reference.settings.truncated_km and not ORToolsSolver().settings.truncated_km
     problem = euclidean_problem(4, max_tasks=6, max_distance=None)
-    solution = reference.solve(problem, time_limit=30.0, seed=0)
+    solution = reference.solve(problem, stop=StoppingRule(30.0), seed=0)
     assert validate(problem, solution) == [] and solution.info["truncated_km"]
     with pytest.raises(InputError, match="paper profile"):
         ORToolsMinMaxSolver(compat="reference")

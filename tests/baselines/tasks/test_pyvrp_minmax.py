@@ -17,10 +17,13 @@ from mrtpp.baselines.tasks.pyvrp_minmax import (  # noqa: E402
 from mrtpp.core import registry  # noqa: E402
 from mrtpp.core.errors import InputError  # noqa: E402
 from mrtpp.core.problem import Problem, Solution, evaluate  # noqa: E402
+from mrtpp.core.stopping import StoppingRule  # noqa: E402
 from small_instances import enumerated_optimum_m, non_metric_problem  # noqa: E402
 
-REPEATABLE = {"budget_s": None, "max_iterations": 200}
-"""Every solve ends by its iterations, so a run repeats exactly per seed whatever the machine's load."""
+REPEATABLE = {"max_iterations": 200}
+UNBUDGETED = StoppingRule(30.0, math.inf)
+"""With :data:`REPEATABLE`, no search budget and a limit that 200 iterations never reach: every solve ends by
+its iterations, so a run repeats exactly per seed whatever the machine's load."""
 
 
 def shared_depot_problem() -> Problem:
@@ -40,7 +43,7 @@ def shared_depot_problem() -> Problem:
 def test_routes_are_feasible_and_optimal_on_small_non_metric_instances(seed, n_robots, n_tasks):
     # (1, 2, 6) and (33, 3, 7): the balanced start breaks a limit, so the first solve runs at the robots' own
     problem = non_metric_problem(seed, n_robots, n_tasks, 0.3, 0.3, limits=True)
-    solution = PyVRPMinMaxSolver(**REPEATABLE).solve(problem, time_limit=30.0, seed=0)
+    solution = PyVRPMinMaxSolver(**REPEATABLE).solve(problem, stop=UNBUDGETED, seed=0)
     evaluation = evaluate(problem, solution)
     assert evaluation.feasible, evaluation.violations
     assert evaluation.max_distance_m <= enumerated_optimum_m(problem) + 1e-6
@@ -69,7 +72,7 @@ def test_each_robot_keeps_its_own_limits_on_a_shared_depot():
     assert [t.capacity[0] / load for t in types] == [2, 4, 3]
     assert 0 < 1800 * model.scale - types[0].max_distance <= model.rounding_m * model.scale
     assert 0 < 2600 * model.scale - types[2].max_distance <= model.rounding_m * model.scale
-    solution = PyVRPMinMaxSolver(**REPEATABLE).solve(problem, time_limit=30.0, seed=0)
+    solution = PyVRPMinMaxSolver(**REPEATABLE).solve(problem, stop=UNBUDGETED, seed=0)
     evaluation = evaluate(problem, solution)
     assert evaluation.feasible, evaluation.violations
     assert [len(route) <= cap for route, cap in zip(solution.routes, problem.max_tasks)] == [True] * 3
@@ -85,7 +88,7 @@ def test_a_lowered_limit_applies_to_every_robot_and_never_raises_its_own():
 
 def test_the_search_repeats_per_seed_and_the_result_never_worsens_the_start():
     problem = non_metric_problem(7, 3, 7, 0.3, 0.3, limits=True)
-    first, again = (PyVRPMinMaxSolver(**REPEATABLE).solve(problem, time_limit=30.0, seed=4) for _ in range(2))
+    first, again = (PyVRPMinMaxSolver(**REPEATABLE).solve(problem, stop=UNBUDGETED, seed=4) for _ in range(2))
     assert first.routes == again.routes and first.info["steps"] == again.info["steps"]
     start = evaluate(problem, Solution(balanced_insertion(problem)))
     assert not start.feasible or evaluate(problem, first).max_distance_m <= start.max_distance_m
@@ -104,7 +107,7 @@ def test_the_scale_rounds_by_at_most_half_a_millimetre_unless_the_integers_would
 
 def test_the_solver_is_registered_and_declares_its_budget():
     cls = registry.task_solver("pyvrp-minmax")
-    assert cls is PyVRPMinMaxSolver and cls.anytime and cls().settings.budget_s == 10.0
+    assert cls is PyVRPMinMaxSolver and cls.anytime and cls.default_budget_s == 10.0
     with pytest.raises(InputError, match="pyvrp-minmax: solves must be at least 1"):
         PyVRPMinMaxSolver(solves=0)
 

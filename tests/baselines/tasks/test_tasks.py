@@ -12,34 +12,40 @@ import pytest
 
 from mrtpp.baselines.tasks import lkh3
 from mrtpp.baselines.tasks.cbba import CBBASolver, CBBAWarpedSolver
-from mrtpp.baselines.tasks.limits import Deadline
 from mrtpp.baselines.tasks.lkh3 import LKH3MinMaxSolver, LKH3Solver
 from mrtpp.baselines.tasks.milp_lkh3 import (MILPLKH3CapacitySolver, MILPLKH3Solver, bottleneck_milp, bottleneck_threshold,
                                        order_routes)
 from mrtpp.baselines.tasks.ortools_routing import ORToolsMinMaxSolver, ORToolsSolver
 from mrtpp.core import registry
 from mrtpp.core.bounds import lower_bound_m
+from mrtpp.core.outcome import Outcome, StopReason
 from mrtpp.core.problem import Problem, Solution, evaluate, load_problem, validate
 from mrtpp.core.solver import declared
+from mrtpp.core.stopping import StoppingRule
 
 from small_instances import euclidean_problem, uniform_cost_problem
 
 BASELINES = sorted(name for name, target in registry.TASK_SOLVERS.items() if target.startswith("mrtpp.baselines.tasks."))
-SETTINGS = {"ortools-minmax": {"budget_s": 1.0}, "lkh3": {"max_trials": 200}, "lkh3-minmax": {"budget_s": 1.5}}
-"""Settings that keep these tests short; any other anytime search gets a 1 s budget."""
+SETTINGS = {"lkh3": {"max_trials": 200}}
+BUDGETS = {"lkh3-minmax": 1.5}
+"""Settings and search budgets that keep these tests short; any other anytime search gets a 1 s budget."""
 VARIANTS = {"milp-lkh3-milp": ("milp-lkh3", {"formulation": "milp", "capacity": True})}
 """Test-only columns: a registered solver with other settings."""
 
 
 def make_solver(name: str):
-    registered, settings = VARIANTS.get(name, (name, SETTINGS.get(name)))
-    cls = registry.task_solver(registered)
-    if settings is None:
-        settings = {"budget_s": 1.0} if declared(cls, "anytime") else {}
-    return cls(**settings)
+    registered, settings = VARIANTS.get(name, (name, SETTINGS.get(name, {})))
+    return registry.task_solver(registered)(**settings)
 
 
 SOLVERS = {name: functools.partial(make_solver, name) for name in BASELINES + sorted(VARIANTS)}
+
+
+def run(name: str, problem: Problem, limit_s: float, seed: int = 0) -> Solution:
+    """``name``'s solution under a ``limit_s`` failure limit and the test budget of an anytime search."""
+    solver = SOLVERS[name]()
+    budget_s = BUDGETS.get(name, 1.0) if declared(solver, "anytime") else None
+    return solver.solve(problem, stop=StoppingRule(limit_s, budget_s), seed=seed)
 MINMAX = tuple(name for name in BASELINES if name.endswith("-minmax"))
 
 
@@ -57,7 +63,7 @@ def modelled(name: str, violations: list[str]) -> list[str]:
 @pytest.mark.parametrize("seed", [1, 2])
 def test_every_solver_returns_a_valid_solution_on_small_problems(name, seed):
     problem = euclidean_problem(seed, max_tasks=6, max_distance=None)
-    solution = SOLVERS[name]().solve(problem, time_limit=30.0, seed=seed)
+    solution = run(name, problem, 30.0, seed)
     assert isinstance(solution, Solution)
     assert modelled(name, validate(problem, solution)) == []
 
@@ -66,14 +72,14 @@ def test_every_solver_returns_a_valid_solution_on_small_problems(name, seed):
 def test_every_solver_handles_a_single_robot(name):
     # LKH-3 returns no tour for a one-vehicle ADCVRP: the transform adds an idle vehicle
     problem = euclidean_problem(5, n_robots=1, n_tasks=5, max_tasks=5, max_distance=None)
-    solution = SOLVERS[name]().solve(problem, time_limit=30.0, seed=0)
+    solution = run(name, problem, 30.0, 0)
     assert validate(problem, solution) == []
 
 
 @pytest.mark.parametrize("name", sorted(SOLVERS))
 def test_every_solver_is_valid_on_t30r5(name, test_data):
     problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
-    solution = SOLVERS[name]().solve(problem, time_limit=60.0, seed=0)
+    solution = run(name, problem, 60.0, 0)
     evaluation = evaluate(problem, solution)
     assert modelled(name, structural(evaluation.violations)) == []
     assert evaluation.max_distance_m >= lower_bound_m(problem)
@@ -83,7 +89,7 @@ def test_every_solver_is_valid_on_t30r5(name, test_data):
 
 def test_minmax_profiles_beat_the_total_distance_profiles_on_t30r5(test_data):
     problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
-    largest = {name: evaluate(problem, SOLVERS[name]().solve(problem, time_limit=60.0, seed=0)).max_distance_m
+    largest = {name: evaluate(problem, run(name, problem, 60.0, 0)).max_distance_m
                for name in ("ortools", "ortools-minmax", "lkh3", "lkh3-minmax")}
     assert largest["ortools-minmax"] < largest["ortools"]
     assert largest["lkh3-minmax"] < largest["lkh3"]
@@ -92,52 +98,41 @@ def test_minmax_profiles_beat_the_total_distance_profiles_on_t30r5(test_data):
 def test_per_robot_limits_are_kept_by_every_solver_that_models_them():
     problem = euclidean_problem(3, n_robots=3, n_tasks=10, max_tasks=[2, 4, 6], max_distance=None)
     for name in ("ortools", "ortools-minmax", "lkh3", "lkh3-minmax", "milp-lkh3-capacity", "milp-lkh3-milp", "cbba"):
-        solution = SOLVERS[name]().solve(problem, time_limit=30.0, seed=0)
+        solution = run(name, problem, 30.0, 0)
         assert validate(problem, solution) == [], name
 
 
 # --- stopping rules -------------------------------------------------------------------------------
 
-def test_deadline_takes_the_budget_or_the_usable_share_of_the_limit():
-    assert Deadline.begin(100.0, 10.0).reason == "budget"
-    short = Deadline.begin(2.0, 10.0)
-    assert short.reason == "time limit"
-    assert short.stop_at - short.start == pytest.approx(1.8)
-    assert short.kill_at - short.start == pytest.approx(1.94)
-    assert Deadline.begin(2.0).reason == "time limit"
-    with pytest.raises(ValueError):
-        Deadline.begin(0.0)
-
-
 def test_ortools_minmax_without_budget_searches_until_the_time_limit():
     problem = euclidean_problem(4)
-    solution = ORToolsMinMaxSolver(budget_s=None).solve(problem, time_limit=2.0, seed=0)
-    assert solution.info["stopped_by"] == "time limit"
+    solution = ORToolsMinMaxSolver().solve(problem, stop=StoppingRule(2.0, math.inf), seed=0)
+    assert solution.outcome.stopped_by is StopReason.TIME_LIMIT
     assert solution.info["search_limit_s"] <= 1.8
     assert validate(problem, solution) == []
 
 
 def test_ortools_paper_profile_stops_at_its_solution_limit():
-    solution = ORToolsSolver().solve(euclidean_problem(4), time_limit=60.0, seed=0)
-    assert solution.info["stopped_by"] == "search end"
+    solution = ORToolsSolver().solve(euclidean_problem(4), stop=StoppingRule(60.0), seed=0)
+    assert solution.outcome.stopped_by is StopReason.SEARCH_END
     assert solution.info["solution_limit"] == 100
 
 
 def test_lkh3_minmax_without_budget_stops_at_the_time_limit():
     problem = euclidean_problem(5, n_tasks=15)
-    solution = LKH3MinMaxSolver(budget_s=None).solve(problem, time_limit=2.0, seed=0)
-    assert solution.info["stopped_by"].startswith("time limit") or solution.info["stopped_by"] == "lower bound reached"
+    solution = LKH3MinMaxSolver().solve(problem, stop=StoppingRule(2.0, math.inf), seed=0)
+    assert solution.outcome.stopped_by in (StopReason.TIME_LIMIT, StopReason.LOWER_BOUND)
     assert validate(problem, solution) == []
 
 
 def test_cbba_records_why_it_stopped():
     problem = euclidean_problem(6, n_robots=4, n_tasks=20)
-    converged = CBBASolver().solve(problem, time_limit=60.0, seed=0)
-    assert converged.info["converged"] and converged.info["stopped_by"] == "converged"
-    capped = CBBASolver(max_rounds=1).solve(problem, time_limit=60.0, seed=0)
-    assert capped.info["stopped_by"] == "max_rounds" and capped.info["rounds"] == 1
-    timed = CBBASolver().solve(problem, time_limit=1e-6, seed=0)
-    assert timed.info["stopped_by"] == "time limit" and not timed.info["converged"]
+    converged = CBBASolver().solve(problem, stop=StoppingRule(60.0), seed=0)
+    assert converged.outcome == Outcome(StopReason.CONVERGED)
+    capped = CBBASolver(max_rounds=1).solve(problem, stop=StoppingRule(60.0), seed=0)
+    assert capped.outcome == Outcome(StopReason.ITERATIONS) and capped.info["rounds"] == 1  # its answer stands
+    timed = CBBASolver().solve(problem, stop=StoppingRule(1e-6), seed=0)
+    assert timed.outcome == Outcome(StopReason.TIME_LIMIT, converged=False)
 
 
 # --- LKH-3 transform --------------------------------------------------------------------------------
@@ -168,7 +163,7 @@ def test_adcvrp_start_demands_give_each_robot_its_own_capacity():
 
 def test_lkh3_tours_return_every_route_to_its_own_depot(test_data):
     problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
-    solution = LKH3Solver(max_trials=100, own_depot=True).solve(problem, time_limit=60.0, seed=3)
+    solution = LKH3Solver(max_trials=100, own_depot=True).solve(problem, stop=StoppingRule(60.0), seed=3)
     assert solution.info["wrong_returns"] == 0 and solution.info["unattached_tasks"] == 0
     assert solution.info["lkh"].startswith(("elkai", "LKH executable"))
 
@@ -231,7 +226,7 @@ def test_milp_capacity_row_changes_the_optimum_when_it_binds():
 
 
 def test_milp_lkh3_records_backend_and_gap():
-    solution = MILPLKH3Solver(formulation="milp").solve(euclidean_problem(9), time_limit=30.0, seed=0)
+    solution = MILPLKH3Solver(formulation="milp").solve(euclidean_problem(9), stop=StoppingRule(30.0), seed=0)
     assert solution.info["milp_backend"].startswith(("HiGHS", "gurobipy"))
     assert solution.info["mip_gap"] == pytest.approx(0.0, abs=1e-9)
     assert solution.info["status"] == "optimal"
@@ -281,15 +276,15 @@ def greedy_insertion_path(problem: Problem, robot: int) -> list[int]:
 
 def test_cbba_single_robot_is_greedy_insertion():
     problem = euclidean_problem(12, n_robots=1, n_tasks=8, max_tasks=8)
-    solution = CBBASolver().solve(problem, time_limit=30.0, seed=0)
+    solution = CBBASolver().solve(problem, stop=StoppingRule(30.0), seed=0)
     assert solution.routes[0] == greedy_insertion_path(problem, 0)
 
 
 @pytest.mark.parametrize("seed", range(3))
 def test_cbba_converges_to_a_conflict_free_assignment(seed):
     problem = euclidean_problem(seed, n_robots=5, n_tasks=20, max_tasks=5)
-    solution = CBBASolver().solve(problem, time_limit=30.0, seed=0)
-    assert solution.info["converged"]
+    solution = CBBASolver().solve(problem, stop=StoppingRule(30.0), seed=0)
+    assert solution.outcome.stopped_by is StopReason.CONVERGED
     assert validate(problem, solution) == []
 
 
@@ -297,16 +292,16 @@ def test_cbba_unwarped_bids_cycle_on_non_metric_costs_and_warped_bids_converge()
     problem = uniform_cost_problem(111, n_robots=2, n_tasks=8, max_tasks=4)
     C_t = problem.C_t
     assert (C_t[:, :, None] + C_t[None, :, :] < C_t[:, None, :]).any()  # a detour through a task is shorter
-    unwarped = [CBBASolver(stop_on_repeat=False, max_rounds=rounds).solve(problem, time_limit=60.0, seed=0)
+    unwarped = [CBBASolver(stop_on_repeat=False, max_rounds=rounds).solve(problem, stop=StoppingRule(60.0), seed=0)
                 for rounds in range(1, 17)]
     routes = [solution.routes for solution in unwarped]
     # from round 3 on the paths repeat every 4 rounds, without ever settling
     assert all(routes[r] == routes[r + 4] for r in range(2, 12))
     assert all(routes[r] != routes[r + 1] for r in range(2, 15))
-    endless = CBBASolver(stop_on_repeat=False, max_rounds=500).solve(problem, time_limit=60.0, seed=0)
-    assert not endless.info["converged"]
-    warped = CBBAWarpedSolver().solve(problem, time_limit=60.0, seed=0)
-    assert warped.info["converged"] and warped.info["warped_bids"] > 0
+    endless = CBBASolver(stop_on_repeat=False, max_rounds=500).solve(problem, stop=StoppingRule(60.0), seed=0)
+    assert endless.outcome.stopped_by is StopReason.ITERATIONS  # 500 rounds without converging
+    warped = CBBAWarpedSolver().solve(problem, stop=StoppingRule(60.0), seed=0)
+    assert warped.outcome.stopped_by is StopReason.CONVERGED and warped.info["warped_bids"] > 0
     assert warped.info["unassigned_tasks"] == [] and warped.info["contested_tasks"] == []
     assert validate(problem, warped) == []
 
@@ -315,19 +310,19 @@ def test_cbba_converges_to_a_full_assignment_on_random_non_metric_costs():
     unwarped_cycles = 0
     for seed in range(40):
         problem = uniform_cost_problem(seed, n_robots=3, n_tasks=10, max_tasks=4)
-        solution = CBBAWarpedSolver().solve(problem, time_limit=60.0, seed=0)
-        assert solution.info["converged"], seed
+        solution = CBBAWarpedSolver().solve(problem, stop=StoppingRule(60.0), seed=0)
+        assert solution.outcome.stopped_by is StopReason.CONVERGED, seed
         assert validate(problem, solution) == [], seed
-        unwarped = CBBASolver(max_rounds=200).solve(problem, time_limit=60.0, seed=0)
-        unwarped_cycles += not unwarped.info["converged"]
+        unwarped = CBBASolver(max_rounds=200).solve(problem, stop=StoppingRule(60.0), seed=0)
+        unwarped_cycles += unwarped.outcome.stopped_by is not StopReason.CONVERGED
     assert unwarped_cycles > 0  # the sample holds instances the unwarped rule never settles
 
 
 @pytest.mark.parametrize("fixture", ["T30R5-s2-exact", "paper-example-T100R10-ovs"])
 def test_cbba_converges_to_a_full_assignment_on_the_fixtures(fixture, auction_fixture):
     problem = load_problem(auction_fixture(fixture))
-    solution = CBBASolver().solve(problem, time_limit=60.0, seed=0)
-    assert solution.info["converged"] and solution.info["stopped_by"] == "converged"
+    solution = CBBASolver().solve(problem, stop=StoppingRule(60.0), seed=0)
+    assert solution.outcome == Outcome(StopReason.CONVERGED)
     assert solution.info["unassigned_tasks"] == [] and solution.info["contested_tasks"] == []
     assert structural(validate(problem, solution)) == []
     assert max(len(route) for route in solution.routes) <= problem.max_tasks.max()
@@ -335,8 +330,8 @@ def test_cbba_converges_to_a_full_assignment_on_the_fixtures(fixture, auction_fi
 
 def test_cbba_warping_leaves_the_routes_of_exact_shortest_paths_alone(test_data):
     problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
-    warped = CBBAWarpedSolver().solve(problem, time_limit=60.0, seed=0)
-    unwarped = CBBASolver().solve(problem, time_limit=60.0, seed=0)
+    warped = CBBAWarpedSolver().solve(problem, stop=StoppingRule(60.0), seed=0)
+    unwarped = CBBASolver().solve(problem, stop=StoppingRule(60.0), seed=0)
     assert warped.info["warped_bids"] == 0
     assert warped.routes == unwarped.routes
 
@@ -349,8 +344,8 @@ def test_cbba_reports_a_task_no_robot_can_bid_on_and_leaves_it_out():
     C_t[far, far] = 0.0
     unreachable = Problem.from_matrices("far", problem.robots, problem.tasks, C_rt, C_t, C_tr, max_tasks=4,
                                         max_distance=None)
-    solution = CBBASolver().solve(unreachable, time_limit=60.0, seed=0)
-    assert solution.info["converged"]
+    solution = CBBASolver().solve(unreachable, stop=StoppingRule(60.0), seed=0)
+    assert solution.outcome.stopped_by is StopReason.CONVERGED
     assert solution.info["unassigned_tasks"] == [far]
     assert validate(unreachable, solution) == [f"task {far} is not visited"]
 
@@ -358,14 +353,14 @@ def test_cbba_reports_a_task_no_robot_can_bid_on_and_leaves_it_out():
 def test_milp_runs_on_gurobi_when_its_licence_admits_the_model_and_falls_back_otherwise():
     pytest.importorskip("gurobipy")
     small = euclidean_problem(4, n_robots=3, n_tasks=8, max_tasks=4, max_distance=None)
-    on_gurobi = MILPLKH3CapacitySolver(formulation="milp").solve(small, time_limit=60.0, seed=0)
-    on_highs = MILPLKH3CapacitySolver(formulation="milp", backend="highs").solve(small, time_limit=60.0, seed=0)
+    on_gurobi = MILPLKH3CapacitySolver(formulation="milp").solve(small, stop=StoppingRule(60.0), seed=0)
+    on_highs = MILPLKH3CapacitySolver(formulation="milp", backend="highs").solve(small, stop=StoppingRule(60.0), seed=0)
     assert on_gurobi.info["milp_backend"].startswith("gurobipy") and on_gurobi.info["gurobi_skipped"] is None
     assert on_gurobi.info["mip_gap"] == pytest.approx(0.0, abs=1e-9)
     assert bottleneck_of(small, robot_of(small, on_gurobi)) == pytest.approx(
         bottleneck_of(small, robot_of(small, on_highs)))
     large = euclidean_problem(5, n_robots=20, n_tasks=120, max_tasks=15, max_distance=None)  # 2400 binaries
-    fallback = MILPLKH3CapacitySolver(formulation="milp").solve(large, time_limit=60.0, seed=0)
+    fallback = MILPLKH3CapacitySolver(formulation="milp").solve(large, stop=StoppingRule(60.0), seed=0)
     assert fallback.info["milp_backend"].startswith("HiGHS")
     assert fallback.info["gurobi_skipped"].startswith("gurobipy refused")
 
@@ -380,7 +375,7 @@ def robot_of(problem: Problem, solution: Solution) -> np.ndarray:
 
 def test_lkh3_paper_profile_can_start_from_the_greedy_tour(test_data):
     problem = load_problem(test_data / "auction/T30R5-s2-exact.json")
-    solution = LKH3Solver(max_trials=50, greedy_start=True).solve(problem, time_limit=60.0, seed=0)
+    solution = LKH3Solver(max_trials=50, greedy_start=True).solve(problem, stop=StoppingRule(60.0), seed=0)
     assert solution.info["greedy_start"] is True
     assert evaluate(problem, solution).complete
 
@@ -393,8 +388,8 @@ def test_cbba_applies_the_auctions_over_limit_rule_by_default():
     C_t = np.abs(tasks[:, None, 0] - tasks[None, :, 0])
     problem = Problem.from_matrices("over-limit", robots, tasks, C_rt, C_t, C_rt.T.copy(), max_tasks=3,
                                     max_distance=np.array([5.0, 10.0]), distance_unit=1.0)
-    ruled = CBBASolver().solve(problem, time_limit=60.0, seed=0)
-    released = CBBASolver(over_limit_discount=False).solve(problem, time_limit=60.0, seed=0)
+    ruled = CBBASolver().solve(problem, stop=StoppingRule(60.0), seed=0)
+    released = CBBASolver(over_limit_discount=False).solve(problem, stop=StoppingRule(60.0), seed=0)
     assert ruled.routes == [[0, 1], [2]] and evaluate(problem, ruled).feasible
     assert released.routes == [[0, 1, 2], []] and not evaluate(problem, released).feasible
 
@@ -413,7 +408,7 @@ def test_balanced_insertion_places_every_task_once_within_the_limits(test_data):
 
 def test_ortools_minmax_starts_from_its_own_balanced_insertion():
     problem = euclidean_problem(3, n_robots=4, n_tasks=30, max_tasks=10)
-    solution = ORToolsMinMaxSolver(budget_s=0.5).solve(problem, time_limit=30.0, seed=0)
+    solution = ORToolsMinMaxSolver().solve(problem, stop=StoppingRule(30.0, 0.5), seed=0)
     assert solution.info["start_read"] and solution.info["first_solution"] == "BALANCED_INSERTION"
     assert evaluate(problem, solution).feasible
 

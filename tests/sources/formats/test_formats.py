@@ -320,7 +320,7 @@ def test_bad_tsplib_files_give_one_line_naming_file_and_line(tmp_path, lines, me
     ("mtsp3 EUC_2D 2\n1 0 0\n3 1 1\n", r"bad.txt:3: city id 3 where 2 was expected"),
     ("mtsp3 EUC_2D 2\n1 0 0\n2 1 y\n", r"bad.txt:3: expected 'id x y' \(an integer id, two numbers\), got '2 1 y'"),
     ("mtsp3 EUC_2D 2\n1 0 0\n", r"bad.txt: 1 cities; a depot and at least one other are needed"),
-    ("a few words\nof no format\n", r"bad.txt: unknown format: expected a TSPLIB file, an mTSP file"),
+    ("a few words\nof no format\n", r"bad.txt: unknown format: expected an mrtpp-problem/1 JSON file, an mTSP file"),
     ("", r"bad.txt: unknown format"),
 ])
 def test_bad_mtsp_files(tmp_path, text, message):
@@ -370,8 +370,8 @@ def test_round_trip_of_a_literature_instance(tmp_path):
     out = tmp_path / "mtsp100-m5.json"
     problem = convert(literature_instance("mtsp100-m5").path, out)
     assert same_problem(load_problem(out), problem) and problem.name == "mtsp100-m5"
-    with pytest.raises(InputError, match=r"mtsp100-m5.json: an mrtpp-problem/1 file holds its robots, tasks and "
-                                         r"limits; robots, real_distances cannot be given"):
+    with pytest.raises(InputError, match=r"mtsp100-m5.json: robots, real_distances cannot be given: "
+                                         r"mrtpp-problem/1 files take none of them"):
         read_instance(out, robots=3, real_distances=True)
 
 

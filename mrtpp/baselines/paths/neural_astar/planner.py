@@ -36,9 +36,10 @@ Search rule (the authors', with ``g_ratio = 0.5``)
     entered (a diagonal step costs the same as a straight one), ``h`` is the Chebyshev distance to the
     goal in cells plus 0.001 times the Euclidean distance (their tie-break); ties in ``f`` go to the
     smaller ``h``. A queued cell's ``g`` is lowered when a cheaper way to it appears (as in their
-    differentiable A*); an expanded cell is never reopened. :func:`neural_astar_step` takes the step
-    weights as parameters: with every cost 1, diagonal step ``sqrt(2)`` and no tie-break it is exactly
-    our ``astar``.
+    differentiable A*); an expanded cell is never reopened. The open list, the loop and the time limit
+    are those of :mod:`mrtpp.baselines.paths.grid_search`; :func:`neural_astar_successors` takes the
+    step weights as parameters: with every cost 1, diagonal step ``sqrt(2)`` and no tie-break the search
+    is exactly our ``astar``.
 """
 
 from __future__ import annotations
@@ -46,23 +47,21 @@ from __future__ import annotations
 import math
 import os
 import time
+from functools import cache
 from typing import Sequence
 
 import numpy as np
-from numba import njit
 from threadpoolctl import ThreadpoolController
 
-from mrtpp.baselines.paths.grid import (
-    DCOL,
-    DEFAULT_TIME_LIMIT_MS,
-    DROW,
-    EXHAUSTED,
-    FOUND,
-    RUNNING,
-    GridPlanner,
+from mrtpp.baselines.paths.grid import DEFAULT_TIME_LIMIT_MS, GridPlanner
+from mrtpp.baselines.paths.grid_search import (
     GridSearch,
-    heap_pop,
-    heap_push_or_decrease,
+    diagonal_cells,
+    improves,
+    next_node,
+    open_neighbour,
+    reach,
+    search_kernel,
 )
 from mrtpp.core.errors import InputError
 from mrtpp.baselines.paths.neural_astar.encoder import RECEPTIVE_RADIUS, CNNEncoder, EncoderTimeout
@@ -77,68 +76,60 @@ TIE_BREAK = 0.001
 WEIGHTS = {"authors": PRETRAINED, "mrtpp": OURS}
 """Built-in weights by name: the authors' published model and ours."""
 
-_BLAS = ThreadpoolController()
+@cache
+def _blas() -> ThreadpoolController:
+    """The process's thread pools (BLAS among them), inspected once, at the first query: inspecting them
+    reads the loaded libraries."""
+    return ThreadpoolController()
 
 
-@njit(cache=True)
+@search_kernel
 def step_heuristic(cell: int, goal: int, nx: int, diagonal_step: float, tie_break: float) -> float:
     """Distance in cells on an empty grid with straight steps 1 and diagonal ``diagonal_step``, plus
     ``tie_break`` times the Euclidean distance (Chebyshev + 0.001 Euclid for the authors' rule)."""
     dr = abs(cell // nx - goal // nx)
     dc = abs(cell % nx - goal % nx)
-    lo = min(dr, dc)
-    h = float(max(dr, dc) - lo) + diagonal_step * float(lo)
+    h = diagonal_cells(dr, dc, diagonal_step)
     if tie_break != 0.0:
         h += tie_break * math.sqrt(float(dr * dr + dc * dc))
     return h
 
 
-@njit(cache=True)
-def neural_astar_step(budget, free, cost, nx, ny, g_ratio, diagonal_step, tie_break, state, g, parent, seen,
-                      closed, heap, heap_f, heap_h, pos):
-    """Expand cells in the order of ``g_ratio * g + (1 - g_ratio) * h`` until ``budget`` neighbour cells
-    were examined (8 per expansion, counted in ``state[5]``); RUNNING, FOUND or EXHAUSTED.
+@search_kernel
+def neural_astar_successors(cur, free, cost, nx, ny, g_ratio, diagonal_step, tie_break, state, g, parent, seen,
+                            closed, heap, heap_f, heap_h, pos) -> int:
+    """Reach each open neighbour of ``cur`` to which this is a cheaper way, keyed ``g_ratio * g +
+    (1 - g_ratio) * h``; returns the cells examined (8).
 
     Entering cell ``n`` costs ``cost[n]`` straight and ``diagonal_step * cost[n]`` diagonally.
     """
-    stamp = state[0]
-    goal = state[3]
-    examined = 0
-    while state[1] > 0:
-        if examined >= budget:
-            return RUNNING
-        cur = heap_pop(state, heap, heap_f, heap_h, pos)
-        if cur == goal:
-            return FOUND
-        closed[cur] = stamp
-        examined += 8
-        state[4] += 8
-        state[5] += 1
-        row = cur // nx
-        col = cur % nx
-        g_cur = g[cur]
-        for k in range(8):
-            r = row + DROW[k]
-            c = col + DCOL[k]
-            if r < 0 or r >= ny or c < 0 or c >= nx:
-                continue
-            nb = r * nx + c
-            if not free[nb] or closed[nb] == stamp:
-                continue
-            if k >= 4:
-                if not (free[row * nx + c] and free[r * nx + col]):
-                    continue
-                g_new = g_cur + diagonal_step * cost[nb]
-            else:
-                g_new = g_cur + cost[nb]
-            if seen[nb] == stamp and not g_new < g[nb]:
-                continue
-            seen[nb] = stamp
-            g[nb] = g_new
-            parent[nb] = cur
-            h = step_heuristic(nb, goal, nx, diagonal_step, tie_break)
-            heap_push_or_decrease(nb, g_ratio * g_new + (1.0 - g_ratio) * h, h, state, heap, heap_f, heap_h, pos)
-    return EXHAUSTED
+    row = cur // nx
+    col = cur % nx
+    g_cur = g[cur]
+    for k in range(8):
+        nb = open_neighbour(row, col, k, free, nx, ny, closed, state[0])
+        if nb < 0:
+            continue
+        g_new = g_cur + (diagonal_step * cost[nb] if k >= 4 else cost[nb])
+        if improves(nb, g_new, state[0], seen, g):
+            h = step_heuristic(nb, state[3], nx, diagonal_step, tie_break)
+            reach(nb, cur, g_new, g_ratio * g_new + (1.0 - g_ratio) * h, h, state, g, parent, seen, heap, heap_f,
+                  heap_h, pos)
+    return 8
+
+
+@search_kernel
+def neural_astar_step(budget, free, cost, nx, ny, g_ratio, diagonal_step, tie_break, state, g, parent, seen,
+                      closed, heap, heap_f, heap_h, pos) -> int:
+    """Expand cells in the order of ``g_ratio * g + (1 - g_ratio) * h`` until ``budget`` neighbour cells
+    were examined; RUNNING, FOUND or EXHAUSTED."""
+    until = state[4] + budget
+    while True:
+        cur = next_node(until, state, closed, heap, heap_f, heap_h, pos)
+        if cur < 0:
+            return cur
+        state[4] += neural_astar_successors(cur, free, cost, nx, ny, g_ratio, diagonal_step, tie_break, state, g,
+                                            parent, seen, closed, heap, heap_f, heap_h, pos)
 
 
 class NeuralAStarSearch(GridSearch):
@@ -160,8 +151,7 @@ class NeuralAStarSearch(GridSearch):
 
     def _step(self, budget: int) -> int:
         return int(neural_astar_step(budget, self.free, self.cost, self.nx, self.ny, self.g_ratio,
-                                     self.diagonal_step, self.tie_break, self.state, self.g, self.parent,
-                                     self.seen, self.closed, self.heap, self.heap_f, self.heap_h, self.pos))
+                                     self.diagonal_step, self.tie_break, *self.arrays))
 
 
 def resolve_weights(weights: str | os.PathLike) -> str:
@@ -178,10 +168,7 @@ class NeuralAStarPlanner(GridPlanner):
 
     Parameters
     ----------
-    pmap : a map with ``.obstacles`` and ``.bounds``.
-    robot_radius_m : robot disc radius in metres.
-    resolution_m : grid cell side in metres (the paper: 0.25 small, 0.5 medium, 5 large).
-    time_limit_ms : per-query limit in milliseconds; a query past it returns None.
+    pmap, robot_radius_m, resolution_m, time_limit_ms : those of :class:`~mrtpp.baselines.paths.grid.GridPlanner`.
     weights : ``"authors"`` (the published model), ``"mrtpp"`` (ours) or a weights archive path.
     encoder : ``"incremental"`` or ``"full"`` (module docstring); the costs are the same.
     g_ratio : weight of ``g`` in the search order (the authors' 0.5).
@@ -260,24 +247,19 @@ class NeuralAStarPlanner(GridPlanner):
         ``cells`` are flat indices from the start's cell to the goal's; ``cost`` is the search's ``g``
         at the goal (sum of the predicted costs entered), not a length.
         """
-        self.last_expansions = None
         self.last_encoder_ms = math.nan
-        if not (self.model.point_free(start) and self.model.point_free(goal)):
-            return None
-        s = self.grid.attach(start, self.model)
-        g = self.grid.attach(goal, self.model)
-        if s < 0 or g < 0:
-            return None
+        return super().cell_path(start, goal, deadline_s)
+
+    def _search(self, s: int, g: int, deadline_s: float):
+        """Encode the query's costs (timed), then search between the attached cells ``s`` and ``g``."""
         begin = time.perf_counter()
-        with _BLAS.limit(limits=1, user_api="blas"):
+        with _blas().limit(limits=1, user_api="blas"):
             encoded = self._encode_query(s, g, deadline_s)
         self.last_encoder_ms = 1000.0 * (time.perf_counter() - begin)
         try:
             if not encoded or time.perf_counter() > deadline_s:
                 return "timeout"
-            result = self.searcher.search(s, g, deadline_s)
-            self.last_expansions = self.searcher.expansions
-            return result
+            return super()._search(s, g, deadline_s)
         finally:
             if self.mode == "incremental":
                 self._restore_map_costs(s, g)

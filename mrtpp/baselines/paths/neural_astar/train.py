@@ -37,17 +37,16 @@ from typing import Callable
 import numpy as np
 
 from mrtpp.baselines.paths.astar import AStarSearch
-from mrtpp.baselines.paths.grid import OccupancyGridModel, default_resolution_m, octile_cells
-from mrtpp.baselines.paths.neural_astar.planner import NeuralAStarSearch, resolve_weights
+from mrtpp.baselines.paths.grid import OccupancyGridModel, default_resolution_m
+from mrtpp.baselines.paths.grid_search import octile_cells
+from mrtpp.baselines.paths.neural_astar.planner import G_RATIO, TIE_BREAK, NeuralAStarSearch, resolve_weights
 from mrtpp.core.errors import InputError
 from mrtpp.maps import ROBOT_RADIUS_M, load_map
 from mrtpp.baselines.paths.neural_astar.encoder import CNNEncoder
 from mrtpp.baselines.paths.neural_astar.weights import CHANNELS, load_weights, save_weights, state_to_arrays
 from mrtpp.planning.collision import CollisionModel
 
-G_RATIO = 0.5
 T_MAX = 0.25
-TIE_BREAK = 0.001
 _MIN_PATH_CELLS = 4
 _MAX_TRIES = 200
 

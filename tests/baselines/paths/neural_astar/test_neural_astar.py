@@ -11,7 +11,7 @@ import pytest
 from repo_paths import TEST_DATA
 
 from mrtpp.baselines.paths.astar import AStarPlanner, AStarSearch
-from mrtpp.baselines.paths.grid import SQRT2
+from mrtpp.baselines.paths.grid_search import SQRT2
 from mrtpp.baselines.paths.neural_astar.planner import NeuralAStarPlanner, NeuralAStarSearch
 from mrtpp.core import registry
 from mrtpp.experiments.paths import draw_pairs, summarise_paths
