@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -124,32 +123,46 @@ def test_bad_scenarios_are_input_errors(tmp_path):
         _config(tmp_path, map_overrides={"huge": "small"})
 
 
-class CountingPlanner:
-    """Records every query (each takes 5 ms, finds no path) and reports the calls so far as its expansions."""
+class FakeClock:
+    """A ``perf_counter`` that only moves when told to, so the test reads exact durations."""
 
     def __init__(self) -> None:
+        self.now_s = 0.0
+
+    def perf_counter(self) -> float:
+        return self.now_s
+
+
+class CountingPlanner:
+    """Records every query (each takes 5 ms of ``clock``, finds no path) and reports the calls so far as its
+    expansions."""
+
+    def __init__(self, clock: FakeClock) -> None:
         self.calls = []
         self.last_expansions = None
+        self.clock = clock
 
     def plan(self, start, goal):
         self.calls.append((float(start[0]), float(goal[0])))
-        time.sleep(0.005)
+        self.clock.now_s += 0.005
         self.last_expansions = len(self.calls)
         return None
 
 
-def test_timed_queries_warm_up_once_then_time_each_plan_call_alone():
-    planner = CountingPlanner()
+def test_timed_queries_warm_up_once_then_time_each_plan_call_alone(monkeypatch):
+    clock = FakeClock()
+    monkeypatch.setattr(queries, "time", clock)
+    planner = CountingPlanner(clock)
     starts = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])
     timed = timed_queries(planner, starts, starts + 10.0)
     assert planner.calls == [(1.0, 11.0)]  # the untimed warm-up on the first pair, before any query is asked for
     seen = []
     for query in timed:
-        time.sleep(0.05)  # what the caller does between queries (the audit) is outside the clock
+        clock.now_s += 0.05  # what the caller does between queries (the audit) is outside the clock
         seen.append(query)
     assert planner.calls == [(1.0, 11.0), (1.0, 11.0), (2.0, 12.0), (3.0, 13.0)]
     assert [q.case for q in seen] == [0, 1, 2] and all(q.path is None for q in seen)
-    assert all(5.0 <= q.time_ms < 50.0 for q in seen)
+    assert [q.time_ms for q in seen] == pytest.approx([5.0, 5.0, 5.0])  # each plan call alone
     assert [q.expansions for q in seen] == [2, 3, 4]  # read after each timed call
     assert all(q.encoder_ms is None for q in seen)  # the contract's default: not measured
 

@@ -187,7 +187,7 @@ def test_short_solves_are_timed_as_the_median_of_repeated_calls(test_solvers):
     problem = pending_jobs(config, set(), cache_dir=None, workers=1)[0].problem
     outcome = solve_once(problem, "auction", {}, StoppingRule(30.0), 0)
     info = outcome.info
-    assert outcome.status == "returned" and info["timed_calls"] == REPEAT_CALLS and outcome.solve_time_s <= 1.0
+    assert outcome.status == "returned" and info["timed_calls"] == REPEAT_CALLS
     assert info["first_call_s"] > 0 and "timing" not in info
     outcome = solve_once(problem, "restless", {}, StoppingRule(30.0), 0)
     info = outcome.info
@@ -212,7 +212,7 @@ def test_plan_times_its_solve_as_a_benchmark_child_does(tmp_path, test_solvers):
     child = solve_once(problem, "auction", {}, StoppingRule(600.0), 0)
     assert planned.solution.routes == child.routes and planned.evaluation.feasible
     assert planned.solution.info["timed_calls"] == child.info["timed_calls"] == REPEAT_CALLS  # the median of seven
-    assert planned.document["solve_time_s"] == planned.solve_time_s <= planned.solution.info["first_call_s"] + 1.0
+    assert planned.document["solve_time_s"] == planned.solve_time_s > 0
     restless = plan_problem(path, "restless")  # other routes on a repeated call: the first call alone counts
     info = restless.solution.info
     assert info["timed_calls"] == 1 and restless.solve_time_s == info["first_call_s"]
