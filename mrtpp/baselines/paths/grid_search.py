@@ -18,7 +18,7 @@ Time limit (the paper's 1499.99 ms rule)
     about :data:`CHUNK_CELLS` cells of work (cells examined: 8 per A* or Neural A* expansion, every cell a
     JPS jump scans), Python reads ``time.perf_counter`` and stops the query when its deadline has passed.
     A query therefore overruns its limit by at most one chunk, measured at about 3 ms for A*, 2 ms for
-    Neural A* and 0.7 ms for JPS on the large map's 1230 x 810 grid.
+    Neural A* and 0.4 ms for JPS on the large map's 1230 x 810 grid.
 
 State
     Arrays are allocated once per grid; a query stamp marks which entries belong to the current query, so
@@ -50,7 +50,9 @@ calls it.
 
 Called as separate compiled functions, these small per-node helpers made A* and Neural A* 1.5 to 1.9
 times slower than one search written as a single function (each call reference-counts every array it
-passes); inlined, the step kernels are that single function again.
+passes); inlined, the step kernels are that single function again. JPS's jumps, which scan many cells per
+call, stay separate kernels (``njit(cache=True)``): inlined into one another they took seconds longer to
+compile and ran slower.
 """
 
 # Neighbour offsets: 4 straight moves, then 4 diagonal ones.

@@ -28,6 +28,7 @@ paper's pipeline smooths each planner's own raw path. :meth:`JPSSearch.expand` g
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from mrtpp.baselines.paths.grid import GridPlanner
 from mrtpp.baselines.paths.grid_search import DCOL, DROW, GridSearch, next_node, octile_cells, relax, search_kernel
@@ -38,7 +39,7 @@ def _free(free, nx, ny, r, c):
     return 0 <= r < ny and 0 <= c < nx and free[r * nx + c] != 0
 
 
-@search_kernel
+@njit(cache=True)
 def _jump_straight(free, nx, ny, row, col, dr, dc, goal):
     """Scan from ``(row, col)`` along a straight direction: (jump point or -1, cells scanned)."""
     r = row
@@ -63,7 +64,7 @@ def _jump_straight(free, nx, ny, row, col, dr, dc, goal):
                     return cell, scanned
 
 
-@search_kernel
+@njit(cache=True)
 def _jump(free, nx, ny, row, col, dr, dc, goal):
     """Scan from ``(row, col)`` in direction ``(dr, dc)``: (jump point or -1, cells scanned)."""
     if dr == 0 or dc == 0:
@@ -96,7 +97,7 @@ def _sign(v):
     return (v > 0) - (v < 0)
 
 
-@search_kernel
+@njit(cache=True)
 def _directions(free, nx, ny, cur, par, out):
     """Pruned successor directions of ``cur`` reached from ``par`` (-1 at the start); returns the count."""
     row = cur // nx
@@ -139,7 +140,7 @@ def _directions(free, nx, ny, cur, par, out):
     return n
 
 
-@search_kernel
+@njit(cache=True)
 def jps_successors(cur, free, nx, ny, dirs, state, g, parent, seen, closed, heap, heap_f, heap_h, pos) -> int:
     """Relax the jump points found from ``cur`` along its pruned directions (written into ``dirs``), each
     at its octile distance; returns the cells the jumps scanned."""
@@ -154,7 +155,7 @@ def jps_successors(cur, free, nx, ny, dirs, state, g, parent, seen, closed, heap
     return scanned
 
 
-@search_kernel
+@njit(cache=True)
 def jps_step(budget, free, nx, ny, dirs, state, g, parent, seen, closed, heap, heap_f, heap_h, pos) -> int:
     """Expand jump points until about ``budget`` cells were scanned; RUNNING, FOUND or EXHAUSTED.
 
