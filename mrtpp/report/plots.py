@@ -290,9 +290,9 @@ def tradeoff_instances(table: pd.DataFrame) -> list[tuple[str, str]]:
     return picks
 
 
-def _tradeoff_panel(main: Axes, strip: Axes, part: pd.DataFrame, colours: dict[str, tuple]) -> list[tuple]:
-    """One instance: solvers that answered on ``main``, the others on ``strip`` above it; returns the
-    labels naming them (for :func:`_place_labels`)."""
+def _tradeoff_panel(main: Axes, strip: Axes | None, part: pd.DataFrame, colours: dict[str, tuple]) -> list[tuple]:
+    """One instance: solvers that answered on ``main``, the others on ``strip`` above it (``None`` when no
+    solver of the figure failed); returns the labels naming them (for :func:`_place_labels`)."""
     states = run_state(part)
     ok = part[states == OK].sort_values("time_s_mean")
     for r in ok.itertuples():
@@ -310,8 +310,9 @@ def _tradeoff_panel(main: Axes, strip: Axes, part: pd.DataFrame, colours: dict[s
     main.set_ylim(low - pad, high + pad)
     main.set_xscale("log")
     bad = part[states != OK].sort_values("time_s_mean")
-    labels = _strip(strip, bad["time_s_mean"], bad["solver"], states[bad.index], colours,
-                    [f"{r.solver} {r.dist_km_mean:.1f} km, {_runs_note(r)}" for r in bad.itertuples()])
+    labels = [] if strip is None else _strip(strip, bad["time_s_mean"], bad["solver"], states[bad.index], colours,
+                                             [f"{r.solver} {r.dist_km_mean:.1f} km, {_runs_note(r)}"
+                                              for r in bad.itertuples()])
     times = part["time_s_mean"]
     main.set_xlim(times.min() / 2.5, times.max() * (6.0 if len(bad) else 2.5))
     main.grid(alpha=0.3)
@@ -325,18 +326,24 @@ def tradeoff_figure(table: pd.DataFrame, title: str = "", picks: list[tuple[str,
     colours = solver_colours(list(dict.fromkeys(table["solver"])))
     columns = min(len(picks), 2)
     rows = math.ceil(len(picks) / columns)
+    parts = [table[(table["group"] == group) & (table["instance"] == instance)] for group, instance in picks]
+    states = set().union(*(set(run_state(part)) for part in parts))
+    strips = bool(states - {OK})  # a strip above each panel only when some solver failed or was infeasible
     fig = new_figure(figsize=(6.0 * columns + 2.5, 5.0 * rows), layout="constrained")
-    grid = fig.add_gridspec(2 * rows, columns, height_ratios=[1.4, 5] * rows)
-    states, labels = set(), []
-    for k, (group, instance) in enumerate(picks):
-        part = table[(table["group"] == group) & (table["instance"] == instance)]
-        states |= set(run_state(part))
-        strip = fig.add_subplot(grid[2 * (k // columns), k % columns])
-        main = fig.add_subplot(grid[2 * (k // columns) + 1, k % columns], sharex=strip)
+    grid = fig.add_gridspec((2 if strips else 1) * rows, columns, height_ratios=([1.4, 5] if strips else [1]) * rows)
+    labels = []
+    for k, ((group, instance), part) in enumerate(zip(picks, parts)):
+        name = f"{instance} ({group})" if group else instance
+        if strips:
+            strip = fig.add_subplot(grid[2 * (k // columns), k % columns])
+            main = fig.add_subplot(grid[2 * (k // columns) + 1, k % columns], sharex=strip)
+            strip.tick_params(labelbottom=False)
+            strip.set_title(name)
+            strip.set_ylabel("failed /\ninfeasible", fontsize=8, rotation=0, ha="right", va="center")
+        else:
+            strip, main = None, fig.add_subplot(grid[k // columns, k % columns])
+            main.set_title(name)
         labels += _tradeoff_panel(main, strip, part, colours)
-        strip.tick_params(labelbottom=False)
-        strip.set_title(f"{instance} ({group})" if group else instance)
-        strip.set_ylabel("failed /\ninfeasible", fontsize=8, rotation=0, ha="right", va="center")
         main.set_xlabel("mean solve time [s]")
         main.set_ylabel("mean largest route [km]")
     trials = ", ".join(str(n) for n in sorted(set(table["trials"].astype(int))))
