@@ -9,7 +9,7 @@ from mrtpp.harness.config import BenchConfig, RunKey, config_from_dict, grid_row
 from mrtpp.harness.routes import RoutePicture, picture_run
 from mrtpp.store.results import ResultsStore
 from mrtpp.store.best_known import (BestKnown, Published, attribution_line, load_best_known, merge, offer_to_registry,
-                              reference_lengths, registry_path, registry_published)
+                              reference_lengths, registry_path)
 from mrtpp.core.errors import InputError
 from mrtpp.core.files import output_path
 from mrtpp.maps import load_map

@@ -1,6 +1,5 @@
 """The proposed auction (Section IV-B): released routes in reference mode, valid routes by default."""
 
-import json
 
 import numpy as np
 import pytest
@@ -10,7 +9,7 @@ from hypothesis import strategies as st
 from mrtpp.methods.auction import (AuctionSolver, _review, memory_aware_bid, reference_memory_aware_bid,
                            run_auction)
 from mrtpp.core.errors import InputError
-from mrtpp.core.problem import Problem, load_problem, validate
+from mrtpp.core.problem import Problem
 from mrtpp.core.stopping import StoppingRule
 
 from auction_cases import FIXTURES, assignment_violations, fixture, problems, random_problem

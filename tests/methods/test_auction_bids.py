@@ -15,7 +15,6 @@ Two references, for the auction's and LRCA's bid rules alike:
 import heapq
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
