@@ -1,6 +1,5 @@
 """The proposed auction (Section IV-B): released routes in reference mode, valid routes by default."""
 
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
